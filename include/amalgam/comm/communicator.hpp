@@ -1,0 +1,50 @@
+// SPDX-License-Identifier: BSD-3-Clause
+//! \file communicator.hpp
+//! \brief The one owner of MPI. Physics and solver code talk to other ranks only through
+//! this class; its header does not include <mpi.h> (the implementation in src/comm/ does).
+//! Code under src/io and src/comm that must call MPI directly gets the raw handle from
+//! src/comm/mpi_handle.hpp, which is internal.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace amalgam {
+
+class Communicator {
+public:
+    //! Wraps MPI_COMM_WORLD (MPI must already be initialised).
+    Communicator();
+    ~Communicator();
+    Communicator(const Communicator&) = delete;
+    Communicator& operator=(const Communicator&) = delete;
+
+    int rank() const { return rank_; }
+    int size() const { return size_; }
+    bool isRoot() const { return rank_ == 0; }
+
+    //! Rank 0's string reaches every rank.
+    void broadcastString(std::string& s) const;
+    double sum(double v) const;
+    double max(double v) const;
+    double min(double v) const;
+    std::int64_t sum(std::int64_t v) const;
+    std::int64_t max(std::int64_t v) const;
+    //! Exclusive prefix sum (0 on rank 0).
+    std::int64_t exclusiveScan(std::int64_t v) const;
+    //! True on every rank iff true on every rank (reduce a condition before acting on it).
+    bool allTrue(bool v) const;
+    void barrier() const;
+    double wallTime() const;
+
+    struct Impl;
+    Impl* impl() const { return impl_.get(); }
+
+private:
+    int rank_{0}, size_{1};
+    std::unique_ptr<Impl> impl_;
+};
+
+} // namespace amalgam

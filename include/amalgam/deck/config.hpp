@@ -1,0 +1,107 @@
+// SPDX-License-Identifier: BSD-3-Clause
+//! \file config.hpp
+//! \brief The resolved run configuration: every deck key, defaults filled in, checked.
+//!
+//! Produced by `amalgam::loadDeck` (src/deck/); consumed by the scene builder, the solver and
+//! the writers. Units are SI throughout. The reference deck `inputs/reference.yaml` documents
+//! every key; a test loads it in strict mode so this struct, the parser and the docs agree.
+#pragma once
+
+#include <amalgam/core/types.hpp>
+#include <amalgam/scene/shape.hpp>
+
+#include <string>
+#include <vector>
+
+namespace amalgam {
+
+enum class KernelType { CubicSpline, WendlandC2 };
+enum class DensityMethod { Continuity, Summation };
+enum class BodyKind { Fluid, Boundary };
+enum class OutputPrecision { Float32, Float64 };
+
+struct DomainConfig {
+    int dim{2};            //!< domain.dim: 2 or 3 (required)
+    Vec3 lower{}, upper{}; //!< domain.lower / domain.upper [m] (required); particles leaving stop the run
+};
+
+struct MaterialConfig {
+    std::string name;
+    real rest_density{1000};  //!< materials.<name>.rest_density [kg/m^3]
+    real sound_speed{0};      //!< materials.<name>.sound_speed [m/s] (required, > 0)
+    real viscosity{0};        //!< materials.<name>.viscosity, dynamic [Pa s]
+    real gamma{7};            //!< materials.<name>.gamma, Tait exponent
+};
+
+struct BodyConfig {
+    std::string name;     //!< bodies[i].name
+    BodyKind kind{BodyKind::Fluid}; //!< bodies[i].kind: fluid | boundary
+    int material{0};      //!< index into materials (deck gives the name)
+    Shape shape;          //!< bodies[i].shape
+    Vec3 velocity{};      //!< bodies[i].velocity [m/s]
+    bool hydrostatic{false}; //!< bodies[i].hydrostatic: start with hydrostatic pressure/density
+    real surface{0};      //!< bodies[i].surface: free-surface height along -gravity [m] (hydrostatic)
+};
+
+struct SphConfig {
+    real dx{0};                 //!< sph.dx: lattice spacing [m] (required)
+    real h_factor{1.3};         //!< sph.h_factor: h = h_factor * dx; kernel support radius 2h
+    KernelType kernel{KernelType::WendlandC2}; //!< sph.kernel: wendland_c2 | cubic_spline
+    DensityMethod density{DensityMethod::Continuity}; //!< sph.density: continuity | summation
+    real av_alpha{0.1};         //!< sph.artificial_viscosity.alpha
+    real av_beta{0.0};          //!< sph.artificial_viscosity.beta
+    real delta{0.1};            //!< sph.density_diffusion.delta (0 = off); Molteni-Colagrossi term
+    std::string boundary{"adami"}; //!< sph.boundary: wall method (adami: Adami, Hu & Adams 2012)
+};
+
+struct TimeConfig {
+    real end{0};                //!< time.end [s] (required)
+    real output_interval{0};    //!< time.output_interval [s] (0 = only first and last)
+    real cfl_acoustic{0.25};    //!< time.cfl.acoustic: dt <= C h / (c + |v|max)
+    real cfl_force{0.25};       //!< time.cfl.force: dt <= C sqrt(h / |a|max)
+    real cfl_viscous{0.125};    //!< time.cfl.viscous: dt <= C h^2 rho / mu
+    real dt_max{1};             //!< time.dt_max [s]
+    long max_steps{0};          //!< time.max_steps (0 = unlimited)
+};
+
+struct OutputConfig {
+    std::string dir{"output"};     //!< output.dir (relative to the working directory)
+    std::string prefix{"particles"}; //!< output.prefix
+    std::vector<std::string> fields{"v", "rho", "p", "id", "kind", "material"}; //!< output.fields (position always)
+    OutputPrecision precision{OutputPrecision::Float32}; //!< output.precision: float32 | float64
+};
+
+struct CheckpointConfig {
+    real interval{0};        //!< checkpoint.interval: simulated time between checkpoints (0 = end only)
+    real wall_interval{0};   //!< checkpoint.wall_interval: wall seconds between checkpoints (0 = off)
+    bool keep_previous{true}; //!< checkpoint.keep_previous: keep the previous checkpoint as .prev
+};
+
+struct RunConfig {
+    real wall_limit{0};          //!< run.wall_limit: wall seconds, then checkpoint and stop (0 = none)
+    std::string stop_file{"STOP"}; //!< run.stop_file: if this file appears in output.dir, checkpoint and stop
+    real progress_interval{2};   //!< run.progress_interval: wall seconds between progress lines
+};
+
+struct ChecksConfig {
+    real max_density_deviation{0.5}; //!< checks.max_density_deviation: stop if |rho/rho0 - 1| exceeds
+    real min_dt_ratio{1e-4};         //!< checks.min_dt_ratio: stop if dt < ratio * first dt
+};
+
+struct Config {
+    DomainConfig domain;
+    Vec3 gravity{};                 //!< gravity [m/s^2]
+    std::vector<MaterialConfig> materials;
+    std::vector<BodyConfig> bodies;
+    SphConfig sph;
+    TimeConfig time;
+    OutputConfig output;
+    CheckpointConfig checkpoint;
+    RunConfig run;
+    ChecksConfig checks;
+
+    std::string deck_path;      //!< file the deck came from
+    std::string resolved_yaml;  //!< the fully resolved deck (defaults included), as YAML text
+};
+
+} // namespace amalgam

@@ -1,0 +1,158 @@
+// SPDX-License-Identifier: BSD-3-Clause
+//! \file interact.hpp
+//! \brief Weakly compressible SPH fluid: pair functors and per-particle updates.
+//!
+//! Every function is AMALGAM_HD: the CPU loop (src/solver) and the CUDA kernels (cuda/) call
+//! the same code. Sums follow ../shared/docs/model.md section 1:
+//!  - continuity  Drho_i/Dt = sum_j m_j v_ij . gradW_ij  (+ density diffusion, below)
+//!  - momentum    Dv_i/Dt = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2 + Pi_ij) gradW_ij
+//!                          + laminar viscosity (Morris et al. 1997) + g
+//!  - artificial viscosity (27), Pi_ij = (-alpha c Omega_ij + beta Omega_ij^2) / rhobar_ij
+//!    for approaching pairs, Omega_ij = h v_ij.x_ij / (r^2 + 0.01 h^2)
+//!  - density diffusion (delta-SPH, Molteni & Colagrossi 2009) with the hydrostatic
+//!    correction of Fourtakas et al. 2019, fluid-fluid pairs only
+//!  - walls: layers of boundary particles whose pressure, density and velocity are
+//!    extrapolated from the fluid (Adami, Hu & Adams 2012, "generalized wall BC").
+#pragma once
+
+#include <amalgam/core/types.hpp>
+#include <amalgam/fluid/eos.hpp>
+#include <amalgam/particles/particles.hpp>
+#include <amalgam/sph/kernel.hpp>
+
+#include <cstdint>
+
+namespace amalgam {
+
+constexpr int kMaxMaterials = 8;
+
+//! Raw pointers to the particle fields the fluid sums read/write (host or device memory).
+struct FluidView {
+    const real *x, *y, *z;
+    const real *vx, *vy, *vz;
+    const real *rho, *p, *m;
+    const std::int32_t *kind, *material;
+    //! Wall particles: velocity extrapolated from the fluid for the no-slip viscous term.
+    const real *wvx, *wvy, *wvz;
+};
+
+struct FluidParams {
+    Kernel kernel;
+    real support2{0};  //!< (2h)^2
+    real eta2{0};      //!< 0.01 h^2
+    real av_alpha{0}, av_beta{0};
+    real delta{0};     //!< density diffusion coefficient (0 = off)
+    Vec3 g{};          //!< gravity
+    int n_materials{1};
+    TaitEos eos[kMaxMaterials];
+    real mu[kMaxMaterials]{}; //!< dynamic viscosity [Pa s]
+};
+
+struct FluidAccum {
+    Vec3 a{};
+    real drho{0};
+};
+
+//! Contribution of neighbour j to fluid particle i's acceleration and density rate.
+AMALGAM_HD_INLINE void fluidPair(const FluidParams& P, const FluidView& V, std::uint32_t i,
+                                 std::uint32_t j, const Vec3& xij, real r2, FluidAccum& acc) {
+    const real r = std::sqrt(r2);
+    const Vec3 gw = P.kernel.gradW(xij, r);
+    const bool wall_j = V.kind[j] == kBoundary;
+    const real mj = V.m[j];
+    const real rhoi = V.rho[i], rhoj = V.rho[j];
+    const int mi = V.material[i], mjm = V.material[j];
+
+    // continuity, with the wall's own (prescribed) velocity
+    const Vec3 vij{V.vx[i] - V.vx[j], V.vy[i] - V.vy[j], V.vz[i] - V.vz[j]};
+    acc.drho += mj * dot(vij, gw);
+
+    // pressure
+    real coef = V.p[i] / (rhoi * rhoi) + V.p[j] / (rhoj * rhoj);
+
+    // artificial viscosity (27) for approaching pairs
+    const real vr = dot(vij, xij);
+    if (vr < 0 && (P.av_alpha > 0 || P.av_beta > 0)) {
+        const real h = P.kernel.h;
+        const real omega = h * vr / (r2 + P.eta2);
+        const real cbar = real(0.5) * (P.eos[mi].c0 + P.eos[mjm].c0);
+        const real rhobar = real(0.5) * (rhoi + rhoj);
+        coef += (-P.av_alpha * cbar * omega + P.av_beta * omega * omega) / rhobar;
+    }
+    acc.a -= (mj * coef) * gw;
+
+    // laminar viscosity (Morris et al. 1997); walls use the extrapolated no-slip velocity
+    const real mu_i = P.mu[mi], mu_j = P.mu[mjm];
+    if (mu_i + mu_j > 0) {
+        Vec3 vj{V.vx[j], V.vy[j], V.vz[j]};
+        if (wall_j) vj = Vec3{V.wvx[j], V.wvy[j], V.wvz[j]};
+        const Vec3 vv{V.vx[i] - vj.x, V.vy[i] - vj.y, V.vz[i] - vj.z};
+        const real f = mj * (mu_i + mu_j) * dot(xij, gw) / (rhoi * rhoj * (r2 + P.eta2));
+        acc.a += f * vv;
+    }
+
+    // density diffusion with hydrostatic correction, fluid-fluid only
+    if (P.delta > 0 && !wall_j) {
+        const TaitEos& e = P.eos[mi];
+        const real gn = norm(P.g);
+        real drho_h = 0; // hydrostatic part of rho_j - rho_i
+        if (gn > 0) {
+            // depth grows along g: depth_j - depth_i = (x_j - x_i).g/|g| = -x_ij.g/|g|
+            const real ddepth = -dot(xij, P.g) / gn;
+            drho_h = e.rho0 * (std::pow(1 + e.rho0 * gn * ddepth / e.B, real(1) / e.gamma) - 1);
+        }
+        const real psi = 2 * ((rhoj - rhoi) - drho_h);
+        // Laplacian-type sum: sum_j V_j psi (x_ji . gradW) / r^2, with x_ji = -x_ij
+        acc.drho += P.delta * P.kernel.h * e.c0 * (mj / rhoj) * psi * (-dot(xij, gw)) / (r2 + P.eta2);
+    }
+}
+
+//! Summation density contribution of j to i (add the self term m_i W(0) separately).
+AMALGAM_HD_INLINE real densityPair(const FluidParams& P, const FluidView& V, std::uint32_t j, real r2) {
+    return V.m[j] * P.kernel.W(std::sqrt(r2));
+}
+
+//! Accumulators of the Adami wall extrapolation for one wall particle.
+struct WallAccum {
+    real sum_w{0};
+    real sum_pw{0};
+    Vec3 sum_rho_r_w{}; //!< sum_f rho_f (x_w - x_f) W
+    Vec3 sum_v_w{};
+};
+
+AMALGAM_HD_INLINE void wallPair(const FluidParams& P, const FluidView& V, std::uint32_t j,
+                                const Vec3& xwj, real r2, WallAccum& acc) {
+    if (V.kind[j] == kBoundary) return;
+    const real w = P.kernel.W(std::sqrt(r2));
+    acc.sum_w += w;
+    acc.sum_pw += V.p[j] * w;
+    acc.sum_rho_r_w += (V.rho[j] * w) * xwj;
+    acc.sum_v_w += w * Vec3{V.vx[j], V.vy[j], V.vz[j]};
+}
+
+struct WallState {
+    real p{0}, rho{0};
+    Vec3 v_noslip{};
+};
+
+//! Wall pressure p_w = (sum p_f W + (g - a_w).sum rho_f x_wf W) / sum W, density from the
+//! wall material's EOS, and the no-slip velocity 2 v_w - v~ (Adami et al. 2012, eqs. 22-27).
+AMALGAM_HD_INLINE WallState wallFinish(const FluidParams& P, const WallAccum& acc, const Vec3& v_wall,
+                                       const Vec3& a_wall, int material) {
+    WallState s;
+    const TaitEos& e = P.eos[material];
+    if (acc.sum_w <= 0) {
+        s.p = 0;
+        s.rho = e.rho0;
+        s.v_noslip = v_wall;
+        return s;
+    }
+    const Vec3 ga = P.g - a_wall;
+    s.p = (acc.sum_pw + dot(ga, acc.sum_rho_r_w)) / acc.sum_w;
+    s.rho = s.p > -e.B ? e.density(s.p) : e.rho0 * real(1e-3);
+    const Vec3 vt = acc.sum_v_w * (real(1) / acc.sum_w);
+    s.v_noslip = real(2) * v_wall - vt;
+    return s;
+}
+
+} // namespace amalgam

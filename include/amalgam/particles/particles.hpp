@@ -1,0 +1,133 @@
+// SPDX-License-Identifier: BSD-3-Clause
+//! \file particles.hpp
+//! \brief The structure-of-arrays particle store.
+//!
+//! Slots [0, n_owned) are the rank's own particles, [n_owned, n_owned + n_ghost) ghost copies
+//! (from neighbouring ranks or periodic images) that neighbour sums read but never update.
+//! Every per-particle array is a separate contiguous std::vector, so the CPU loops and the
+//! CUDA kernels read them with unit stride and a GPU copy is one memcpy per field.
+//!
+//! Fields are described once, in `realFields()` / `intFields()`: name, unit, description and
+//! the ghost-refresh group. Migration, checkpoints and output iterate over these tables, so a
+//! module that adds a field adds one line there and nothing else. Module fields that a deck
+//! does not enable stay empty (size 0): no memory, no halo bytes.
+#pragma once
+
+#include <amalgam/core/types.hpp>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace amalgam {
+
+//! Particle kinds.
+enum ParticleKind : std::int32_t { kFluid = 0, kBoundary = 1 };
+
+//! Ghost-refresh groups: each stage names the groups its neighbour sums read.
+enum FieldGroup : unsigned {
+    kGroupNone = 0,
+    kGroupPosition = 1u << 0,  //!< x, y, z
+    kGroupVelocity = 1u << 1,  //!< vx, vy, vz
+    kGroupDensity = 1u << 2,   //!< rho
+    kGroupPressure = 1u << 3,  //!< p
+    kGroupStatic = 1u << 4,    //!< m, kind, material, id (constant between rebuilds)
+    kGroupAccel = 1u << 5,     //!< ax, ay, az, drho (owned only; never refreshed)
+};
+
+struct RealFieldInfo {
+    const char* name;
+    const char* unit;
+    const char* description;
+    unsigned group;
+    std::vector<real>* data;
+};
+
+struct IntFieldInfo {
+    const char* name;
+    const char* description;
+    unsigned group;
+    std::vector<std::int32_t>* data32; //!< exactly one of data32 / data64 is set
+    std::vector<std::int64_t>* data64;
+};
+
+class Particles {
+public:
+    std::size_t n_owned{0};
+    std::size_t n_ghost{0};
+
+    std::vector<real> x, y, z;    //!< position [m]
+    std::vector<real> vx, vy, vz; //!< velocity [m/s]
+    std::vector<real> ax, ay, az; //!< acceleration [m/s^2]
+    std::vector<real> rho;        //!< density [kg/m^3]
+    std::vector<real> drho;       //!< density rate [kg/m^3/s]
+    std::vector<real> p;          //!< pressure [Pa]
+    std::vector<real> m;          //!< mass [kg]
+    std::vector<std::int64_t> id; //!< global stable id
+    std::vector<std::int32_t> kind;     //!< ParticleKind
+    std::vector<std::int32_t> material; //!< material index
+
+    std::size_t size() const { return n_owned + n_ghost; }
+
+    std::vector<RealFieldInfo> realFields() {
+        return {
+            {"x", "m", "position x", kGroupPosition, &x},
+            {"y", "m", "position y", kGroupPosition, &y},
+            {"z", "m", "position z", kGroupPosition, &z},
+            {"vx", "m/s", "velocity x", kGroupVelocity, &vx},
+            {"vy", "m/s", "velocity y", kGroupVelocity, &vy},
+            {"vz", "m/s", "velocity z", kGroupVelocity, &vz},
+            {"ax", "m/s^2", "acceleration x", kGroupAccel, &ax},
+            {"ay", "m/s^2", "acceleration y", kGroupAccel, &ay},
+            {"az", "m/s^2", "acceleration z", kGroupAccel, &az},
+            {"rho", "kg/m^3", "density", kGroupDensity, &rho},
+            {"drho", "kg/m^3/s", "density rate of change", kGroupAccel, &drho},
+            {"p", "Pa", "pressure (positive in compression)", kGroupPressure, &p},
+            {"m", "kg", "mass", kGroupStatic, &m},
+        };
+    }
+    std::vector<IntFieldInfo> intFields() {
+        return {
+            {"id", "global particle id", kGroupStatic, nullptr, &id},
+            {"kind", "particle kind: 0 fluid, 1 boundary", kGroupStatic, &kind, nullptr},
+            {"material", "material index (deck order)", kGroupStatic, &material, nullptr},
+        };
+    }
+
+    //! Resize every allocated field to `n` slots (drops ghosts).
+    void resize(std::size_t n) {
+        for (auto& f : realFields()) f.data->resize(n, real(0));
+        for (auto& f : intFields()) {
+            if (f.data32) f.data32->resize(n, 0);
+            if (f.data64) f.data64->resize(n, 0);
+        }
+    }
+    void setOwned(std::size_t n) { n_owned = n; n_ghost = 0; resize(n); }
+
+    //! Reorder slots [0, perm.size()) so that new slot k holds old slot perm[k].
+    void permute(const std::vector<std::size_t>& perm) {
+        std::vector<real> tmp(perm.size());
+        for (auto& f : realFields()) {
+            auto& d = *f.data;
+            for (std::size_t k = 0; k < perm.size(); ++k) tmp[k] = d[perm[k]];
+            std::copy(tmp.begin(), tmp.end(), d.begin());
+        }
+        std::vector<std::int64_t> t64(perm.size());
+        for (auto& f : intFields()) {
+            if (f.data32) {
+                auto& d = *f.data32;
+                for (std::size_t k = 0; k < perm.size(); ++k) t64[k] = d[perm[k]];
+                for (std::size_t k = 0; k < perm.size(); ++k) d[k] = static_cast<std::int32_t>(t64[k]);
+            } else {
+                auto& d = *f.data64;
+                for (std::size_t k = 0; k < perm.size(); ++k) t64[k] = d[perm[k]];
+                std::copy(t64.begin(), t64.end(), d.begin());
+            }
+        }
+    }
+
+    Vec3 pos(std::size_t i) const { return {x[i], y[i], z[i]}; }
+    Vec3 vel(std::size_t i) const { return {vx[i], vy[i], vz[i]}; }
+};
+
+} // namespace amalgam

@@ -1,0 +1,46 @@
+#include "comm/mpi_handle.hpp"
+
+namespace amalgam {
+
+Communicator::Communicator() : impl_(std::make_unique<Impl>()) {
+    MPI_Comm_rank(impl_->comm, &rank_);
+    MPI_Comm_size(impl_->comm, &size_);
+}
+Communicator::~Communicator() = default;
+
+void Communicator::broadcastString(std::string& s) const {
+    long long n = static_cast<long long>(s.size());
+    MPI_Bcast(&n, 1, MPI_LONG_LONG, 0, impl_->comm);
+    s.resize(static_cast<std::size_t>(n));
+    if (n > 0) MPI_Bcast(s.data(), static_cast<int>(n), MPI_CHAR, 0, impl_->comm);
+}
+double Communicator::sum(double v) const {
+    double r; MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_SUM, impl_->comm); return r;
+}
+double Communicator::max(double v) const {
+    double r; MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_MAX, impl_->comm); return r;
+}
+double Communicator::min(double v) const {
+    double r; MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_MIN, impl_->comm); return r;
+}
+std::int64_t Communicator::sum(std::int64_t v) const {
+    std::int64_t r; MPI_Allreduce(&v, &r, 1, MPI_INT64_T, MPI_SUM, impl_->comm); return r;
+}
+std::int64_t Communicator::max(std::int64_t v) const {
+    std::int64_t r; MPI_Allreduce(&v, &r, 1, MPI_INT64_T, MPI_MAX, impl_->comm); return r;
+}
+std::int64_t Communicator::exclusiveScan(std::int64_t v) const {
+    std::int64_t r = 0;
+    MPI_Exscan(&v, &r, 1, MPI_INT64_T, MPI_SUM, impl_->comm);
+    if (rank_ == 0) r = 0; // MPI leaves rank 0's result undefined
+    return r;
+}
+bool Communicator::allTrue(bool v) const {
+    int a = v ? 1 : 0, r = 0;
+    MPI_Allreduce(&a, &r, 1, MPI_INT, MPI_LAND, impl_->comm);
+    return r != 0;
+}
+void Communicator::barrier() const { MPI_Barrier(impl_->comm); }
+double Communicator::wallTime() const { return MPI_Wtime(); }
+
+} // namespace amalgam

@@ -1,0 +1,12 @@
+// Catch2 runner for the serial unit tests: MPI is initialised (the library needs it for I/O),
+// with one rank.
+#define CATCH_CONFIG_RUNNER
+#include <catch2/catch.hpp>
+#include <mpi.h>
+
+int main(int argc, char** argv) {
+    MPI_Init(&argc, &argv);
+    int result = Catch::Session().run(argc, argv);
+    MPI_Finalize();
+    return result;
+}
