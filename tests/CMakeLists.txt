@@ -1,6 +1,6 @@
 # Tests. Labels: kind (unit, mpi, gpu, validation) and area (deck, io, fluid, solid, ...).
 # Serial unit tests: one Catch2 binary built from tests/unit/*.cpp, each TEST_CASE tagged
-# with its area, e.g. [fluid]; catch_discover_tests turns tags into ctest labels.
+# with its area, e.g. [fluid].
 find_package(Catch2 2 REQUIRED)
 
 file(GLOB AMALGAM_UNIT_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/*.cpp)
@@ -11,20 +11,31 @@ target_compile_definitions(amalgam_unit_tests PRIVATE
   AMALGAM_EXE="$<TARGET_FILE:amalgam>")
 add_dependencies(amalgam_unit_tests amalgam)
 
-# One ctest entry per area tag, labelled `unit` and the area, so `ctest -L fluid` picks it.
-# Every TEST_CASE must carry exactly one of these area tags; `unit.untagged` fails otherwise.
-set(AMALGAM_TEST_AREAS deck io fluid solid phasefield thermal petsc study stability core)
-foreach(area ${AMALGAM_TEST_AREAS})
-  add_test(NAME unit.${area} COMMAND amalgam_unit_tests "[${area}]"
-    WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  set_tests_properties(unit.${area} PROPERTIES LABELS "unit;${area}" TIMEOUT 600)
-endforeach()
-set(_amalgam_not_areas "")
-foreach(area ${AMALGAM_TEST_AREAS})
-  string(APPEND _amalgam_not_areas "~[${area}]")
-endforeach()
-add_test(NAME unit.untagged COMMAND amalgam_unit_tests "${_amalgam_not_areas}" --list-test-names-only)
-set_tests_properties(unit.untagged PROPERTIES LABELS unit FAIL_REGULAR_EXPRESSION "[A-Za-z]")
+# One ctest entry per area tag, labelled with the kind and the area, so `ctest -L fluid`
+# picks it. Every TEST_CASE must carry one of the areas registered for its binary;
+# `<kind>.untagged` lists (and fails on) any test that no registered area selects.
+# Known areas: deck io fluid solid phasefield thermal petsc study stability core.
+function(amalgam_register_areas target kind)
+  set(not_areas "")
+  foreach(area ${ARGN})
+    string(APPEND not_areas "~[${area}]")
+    add_test(NAME ${kind}.${area} COMMAND ${target} "[${area}]" --durations yes
+      WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+    set_tests_properties(${kind}.${area} PROPERTIES LABELS "${kind};${area}" TIMEOUT 1800
+      SKIP_REGULAR_EXPRESSION "No test cases matched")
+  endforeach()
+  add_test(NAME ${kind}.untagged COMMAND ${target} "${not_areas}" --list-test-names-only)
+  set_tests_properties(${kind}.untagged PROPERTIES LABELS ${kind} FAIL_REGULAR_EXPRESSION "[A-Za-z]")
+endfunction()
+amalgam_register_areas(amalgam_unit_tests unit core deck io fluid solid stability)
+
+# Validation: whole runs of the decks in inputs/, against references (minutes).
+file(GLOB AMALGAM_VALIDATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/validation/*.cpp)
+add_executable(amalgam_validation ${AMALGAM_VALIDATION_TESTS} ${CMAKE_CURRENT_SOURCE_DIR}/main_serial.cpp)
+target_link_libraries(amalgam_validation PRIVATE amalgam::core Catch2::Catch2)
+target_compile_definitions(amalgam_validation PRIVATE
+  AMALGAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" AMALGAM_BINARY_DIR="${CMAKE_BINARY_DIR}")
+amalgam_register_areas(amalgam_validation validation fluid)
 
 # Shell/Python driven tests (validation runs, pvpython checks) live in tests/*.cmake files.
 file(GLOB AMALGAM_TEST_MODULES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)

@@ -1,5 +1,6 @@
 #include <amalgam/fluid/eos.hpp>
-#include <amalgam/io/IO_HEADER_PLACEHOLDER>
+#include <amalgam/io/checkpoint.hpp>
+#include <amalgam/io/particle_writer.hpp>
 #include <amalgam/scene/build.hpp>
 #include <amalgam/solver/simulation.hpp>
 
@@ -81,8 +82,8 @@ void Simulation::initialize() {
 }
 
 void Simulation::restart(const std::string& checkpoint) {
-    readCheckpoint(checkpoint, p_, st_, comm_);
-    writer_->restoreSeries(st_);
+    readCheckpoint(checkpoint, p_, st_, comm_, cfg_.domain.dim);
+    writer_->writeMaster(st_);
     rebuildNeighbors();
     wvx_.assign(p_.size(), 0); wvy_.assign(p_.size(), 0); wvz_.assign(p_.size(), 0);
     check("restart state");
@@ -354,6 +355,17 @@ void Simulation::step() {
     }
     st_.dt = dt_new;
     limiter_ = lim;
+}
+
+void Simulation::advance(double t_target) {
+    const double eps = 1e-12 * std::max(1.0, t_target);
+    while (st_.time < t_target - eps) {
+        if (st_.time + st_.dt > t_target - eps) {
+            st_.dt = t_target - st_.time;
+            limiter_ = "target";
+        }
+        step();
+    }
 }
 
 void Simulation::writeOutput() {

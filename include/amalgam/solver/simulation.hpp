@@ -48,6 +48,10 @@ public:
     //! Returns an ExitCode. Writes outputs and checkpoints on the way.
     int run();
 
+    //! Steps (no outputs) until the simulated time reaches `t_target` exactly (the last
+    //! step is shortened). Throws InstabilityError like step().
+    void advance(double t_target);
+
     //! One step; throws InstabilityError (after writing the last good state) on failure.
     void step();
 

@@ -1,0 +1,93 @@
+// Cell-list neighbour search against brute force on random particles.
+#include <amalgam/neighbor/cell_list.hpp>
+
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <random>
+#include <set>
+
+using namespace amalgam;
+
+namespace {
+Particles randomParticles(std::size_t n, int dim, const Vec3& lo, const Vec3& hi, unsigned seed) {
+    Particles p;
+    p.setOwned(n);
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(0, 1);
+    for (std::size_t i = 0; i < n; ++i) {
+        p.x[i] = lo.x + (hi.x - lo.x) * u(rng);
+        p.y[i] = lo.y + (hi.y - lo.y) * u(rng);
+        p.z[i] = dim == 3 ? lo.z + (hi.z - lo.z) * u(rng) : 0;
+        p.id[i] = static_cast<std::int64_t>(n - i) * 7; // ids not in slot order
+        p.m[i] = static_cast<real>(i); // a tag to check that fields move together
+    }
+    return p;
+}
+} // namespace
+
+TEST_CASE("cell-list pairs equal brute-force pairs on random particles", "[core][neighbor]") {
+    for (int dim : {2, 3}) {
+        const Vec3 lo{-0.3, 0.1, -0.2}, hi{0.7, 0.9, 0.4};
+        const std::size_t n = dim == 2 ? 3000 : 4000;
+        Particles p = randomParticles(n, dim, lo, hi, 42u + dim);
+        // remember each particle's position by its id before the sort reorders the slots
+        std::vector<std::pair<std::int64_t, double>> before;
+        for (std::size_t i = 0; i < n; ++i) before.emplace_back(p.id[i], p.x[i] + 3 * p.y[i] + 5 * p.z[i] + p.m[i]);
+
+        const real support = dim == 2 ? 0.041 : 0.083;
+        CellList cl;
+        cl.setGeometry(dim, lo, hi, support, support);
+        cl.build(p);
+
+        // fields moved together: the id -> (position, tag) map is unchanged
+        std::vector<std::pair<std::int64_t, double>> after;
+        for (std::size_t i = 0; i < n; ++i) after.emplace_back(p.id[i], p.x[i] + 3 * p.y[i] + 5 * p.z[i] + p.m[i]);
+        std::sort(before.begin(), before.end());
+        std::sort(after.begin(), after.end());
+        CHECK(before == after);
+
+        // sorted by cell, and by id within a cell
+        const auto& cell = cl.cellOfSlot();
+        for (std::size_t i = 1; i < n; ++i) {
+            REQUIRE(cell[i - 1] <= cell[i]);
+            if (cell[i - 1] == cell[i]) REQUIRE(p.id[i - 1] < p.id[i]);
+        }
+
+        std::set<std::pair<std::int64_t, std::int64_t>> found;
+        const CellGridView g = cl.view();
+        std::size_t visits = 0;
+        for (std::uint32_t i = 0; i < n; ++i)
+            forEachNeighbor(g, p.x.data(), p.y.data(), p.z.data(), i, support * support,
+                            [&](std::uint32_t j, const Vec3& xij, real r2) {
+                                ++visits;
+                                CHECK(r2 == Approx(norm2(xij)));
+                                found.emplace(std::min(p.id[i], p.id[j]), std::max(p.id[i], p.id[j]));
+                            });
+        std::set<std::pair<std::int64_t, std::int64_t>> brute;
+        for (auto [i, j] : bruteForcePairs(p, dim, support))
+            brute.emplace(std::min(p.id[i], p.id[j]), std::max(p.id[i], p.id[j]));
+        INFO("dim " << dim << ": " << brute.size() << " pairs");
+        CHECK(brute.size() > 10 * n / 2); // a meaningful number of neighbours
+        CHECK(found == brute);
+        CHECK(visits == 2 * brute.size()); // each pair seen once from each side, never twice
+    }
+}
+
+TEST_CASE("cell-list order does not depend on the input order", "[core][neighbor]") {
+    const int dim = 2;
+    const Vec3 lo{0, 0, 0}, hi{1, 1, 0};
+    Particles a = randomParticles(500, dim, lo, hi, 7);
+    Particles b = a;
+    // reverse b's slots
+    std::vector<std::size_t> rev(500);
+    for (std::size_t k = 0; k < 500; ++k) rev[k] = 499 - k;
+    b.permute(rev);
+    CellList ca, cb;
+    ca.setGeometry(dim, lo, hi, 0.05, 0.05);
+    cb.setGeometry(dim, lo, hi, 0.05, 0.05);
+    ca.build(a);
+    cb.build(b);
+    CHECK(a.id == b.id);
+    CHECK(a.x == b.x);
+}
