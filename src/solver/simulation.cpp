@@ -125,6 +125,8 @@ void Simulation::computeWalls() {
         if (p_.kind[i] == kFluid) p_.p[i] = fp_.eos[p_.material[i]].pressure(p_.rho[i]);
     const FluidView V = view();
     const CellGridView g = cells_.view();
+    const real dx = cfg_.sph.dx;
+    const real wall_volume = cfg_.domain.dim == 2 ? dx * dx : dx * dx * dx;
 #pragma omp parallel for schedule(static)
     for (long ii = 0; ii < no; ++ii) {
         const auto i = static_cast<std::uint32_t>(ii);
@@ -135,6 +137,8 @@ void Simulation::computeWalls() {
         const WallState s = wallFinish(fp_, acc, Vec3{p_.vx[i], p_.vy[i], p_.vz[i]}, Vec3{0, 0, 0}, p_.material[i]);
         p_.p[i] = s.p;
         p_.rho[i] = s.rho;
+        // wall particles keep their lattice volume dx^dim (Adami et al. 2012): m_w = rho_w V_w
+        p_.m[i] = s.rho * wall_volume;
         wvx_[i] = s.v_noslip.x; wvy_[i] = s.v_noslip.y; wvz_[i] = s.v_noslip.z;
     }
     t_.wall += now() - t0;

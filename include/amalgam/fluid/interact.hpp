@@ -99,10 +99,15 @@ AMALGAM_HD_INLINE void fluidPair(const FluidParams& P, const FluidView& V, std::
         if (gn > 0) {
             // depth grows along g: depth_j - depth_i = (x_j - x_i).g/|g| = -x_ij.g/|g|
             const real ddepth = -dot(xij, P.g) / gn;
-            // Fourtakas et al. 2019 use rho0 ((1 + rho0 g ddepth / B)^(1/gamma) - 1); its
-            // first-order expansion rho0 g ddepth / c0^2 differs by O((rho0 g ddepth / B)^2),
-            // below 1e-6 relative for Mach-0.1 sound speeds, and needs no pow() per pair.
-            drho_h = e.rho0 * gn * ddepth / (e.c0 * e.c0);
+            // Fourtakas et al. 2019 use rho0 ((1 + rho0 g ddepth / B)^(1/gamma) - 1), the
+            // density gradient at the free surface. Deep in a column the Tait hydrostatic
+            // gradient drho/ddepth = rho g / c(rho)^2 is smaller (by 6% at 1 m for
+            // c0 = 10 sqrt(g H)) and the mismatch biases the density next to walls, where
+            // the sum is one-sided. We use the local gradient at the pair's mean state:
+            // rho g / c^2 = rho^2 g / (gamma (p + B)) (Tait: c^2 = gamma (p + B) / rho).
+            const real rbar = real(0.5) * (rhoi + rhoj);
+            const real pbar = real(0.5) * (V.p[i] + V.p[j]);
+            drho_h = gn * ddepth * rbar * rbar / (e.gamma * (pbar + e.B));
         }
         const real psi = 2 * ((rhoj - rhoi) - drho_h);
         // Laplacian-type sum: sum_j V_j psi (x_ji . gradW) / r^2, with x_ji = -x_ij
