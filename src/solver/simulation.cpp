@@ -263,14 +263,20 @@ void Simulation::check(const char* where) {
 
 void Simulation::fail(const std::string& msg) {
     const bool have_backup = backup_.size() > 0 && steps_this_run_ > 0;
+    std::fflush(stdout);
     if (!msg.empty())
         std::fprintf(stderr, "amalgam: run stopped at step %ld, t = %.6g s (rank %d): %s\n", st_.step, st_.time,
                      comm_.rank(), msg.c_str());
-    if (have_backup) {
-        p_ = backup_;
-        st_ = st_backup_;
+    if (!have_backup) {
+        // nothing good exists yet: the deck's initial state already fails the checks
+        if (comm_.isRoot())
+            std::fprintf(stderr, "amalgam: the initial state fails the run-time checks; no step was taken and "
+                                 "nothing was written\n");
+        throw InstabilityError(msg.empty() ? "run-time check failed on another rank" : msg);
     }
-    // restore the pre-step state and write it, so a user can inspect and restart from it
+    p_ = backup_;
+    st_ = st_backup_;
+    // write the state before the failing step, so a user can inspect it and restart from it
     std::filesystem::path lastgood = std::filesystem::path(cfg_.output.dir) / (cfg_.output.prefix + "_lastgood.h5");
     try {
         writeCheckpoint(lastgood.string());
@@ -279,8 +285,9 @@ void Simulation::fail(const std::string& msg) {
         if (comm_.isRoot()) std::fprintf(stderr, "amalgam: could not write the last good state: %s\n", e.what());
     }
     if (comm_.isRoot())
-        std::fprintf(stderr, "amalgam: last good state (step %ld, t = %.6g s) written to %s\n", st_.step, st_.time,
-                     lastgood.string().c_str());
+        std::fprintf(stderr, "amalgam: last good state (step %ld, t = %.6g s) written to %s (viewing output %s)\n",
+                     st_.step, st_.time, lastgood.string().c_str(),
+                     st_.outputs.empty() ? "-" : st_.outputs.back().file.c_str());
     throw InstabilityError(msg.empty() ? "run-time check failed on another rank" : msg);
 }
 
