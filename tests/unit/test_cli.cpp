@@ -168,6 +168,19 @@ TEST_CASE("an unstable run stops with a message naming the particle and keeps th
     CHECK(r.out.find("left the domain") != std::string::npos);
 }
 
+TEST_CASE("a collapsing time step stops the run and names the limiter", "[stability][cli]") {
+    const fs::path dir = fs::path(AMALGAM_BINARY_DIR) / "tests" / "cli_tmp" / "dtcollapse";
+    fs::remove_all(dir);
+    // the dam break's dt shrinks as the flow accelerates; a ratio of 0.999 makes that a collapse
+    Result r = runAmalgam(kDam + kCoarse + " --set checks.min_dt_ratio=0.999 --set output.dir=" + dir.string(),
+                          "dtcollapse");
+    INFO(r.out);
+    CHECK(r.code == 3);
+    CHECK(r.out.find("time step collapsed") != std::string::npos);
+    CHECK(r.out.find("limited by") != std::string::npos);
+    CHECK(fs::exists(dir / "particles_lastgood.h5"));
+}
+
 TEST_CASE("restart from a checkpoint ends bitwise identical to a straight run", "[io][restart][cli]") {
     const fs::path a = fs::path(AMALGAM_BINARY_DIR) / "tests" / "cli_tmp" / "straight";
     const fs::path b = fs::path(AMALGAM_BINARY_DIR) / "tests" / "cli_tmp" / "restarted";
