@@ -24,6 +24,10 @@ domain:                  # the simulation box; a particle leaving it stops the r
   dim: 2                 # spatial dimension. Required. Allowed: 2 or 3
   lower: [-0.15, -0.15]  # lower corner [m]. Required. Must be < upper in every dimension
   upper: [4.15, 4.5]     # upper corner [m]. Required. (0.5 m of head room above the 4 m walls)
+  periodic: [false, false] # per axis: a particle leaving through upper re-enters at lower (and
+                         # back); neighbour sums see across. Default: all false. One boolean per
+                         # axis. A periodic extent must be a whole multiple of sph.dx and at
+                         # least 5 h (twice the halo: kernel support 2h plus a skin of h/2)
 
 gravity: [0.0, -9.81]    # body acceleration [m/s^2]. Default: zero vector. Any finite numbers
 
@@ -37,12 +41,35 @@ materials:               # name -> properties. Required: at least one. Names: le
     viscosity: 1.0e-3    # dynamic viscosity mu [Pa s]. Default 0 (inviscid). Must be >= 0
     gamma: 7             # Tait exponent: p = rho0 c0^2 / gamma ((rho/rho0)^gamma - 1).
                          # Default 7. Allowed: [1, 20]
+  jelly:                 # a solid material: it has a `solid` section (Drucker-Prager elastoplastic)
+    rest_density: 1000
+    # sound_speed may be left out for a solid: it defaults to the bulk wave speed sqrt(K / rho0)
+    solid:
+      preset: elastic_jelly   # starting constants: none | elastic_jelly | plastic_jelly | dry_sand_20 |
+                              # dry_sand_30 | dry_sand_40 | wet_sand | cohesive_soil. Default none.
+                              # Every key below overrides the preset. elastic_jelly: E 1e5, nu 0.3, no
+                              # yield; plastic_jelly: phi 10, cohesion 2 kPa; dry_sand_*: E 3.537e5,
+                              # nu 0.3, phi 20/30/40, no cohesion; wet_sand: phi 30, cohesion 1 kPa;
+                              # cohesive_soil: E 1.8e6, phi 20, cohesion 5 kPa
+      youngs_modulus: 1.0e5   # Young's modulus E [Pa]. Must be > 0. K = E/(3(1-2nu)), G = E/(2(1+nu))
+      poisson_ratio: 0.3      # Poisson ratio nu. Allowed: (-1, 0.5). The time step follows the P-wave
+                              # speed sqrt((K + 4G/3)/rho0); see checks.min_time_step
+      friction_angle: 0       # Drucker-Prager friction angle phi [degrees]. Allowed: [0, 89]
+      dilatancy_angle: 0      # dilatancy angle psi [degrees] (0 in the paper). Allowed: [0, 89]
+      cohesion: 0             # cohesion k_c [Pa]. >= 0
+      cone: auto              # Drucker-Prager fit to Mohr-Coulomb: auto (2D: plane_strain, Bui et al.
+                              # 2008; 3D: compression, Chen et al. 2012) | compression | plane_strain |
+                              # extension. Default auto
+      plasticity: false       # flow rule (plastic multiplier of eq. 6 in the stress rate). Default false
+      tension_cracking: false # return mapping (9)-(10): pressure shifted to the cone apex. Default false
+      stress_scaling: false   # return mapping (11)-(13): deviator scaled back onto the cone. Default false
 
 bodies:                  # the scene: a list of bodies, sampled on a lattice of spacing sph.dx at
                          # domain.lower + (i + 1/2) dx. Where bodies overlap, the earlier one in this
                          # list takes the particle. Required: at least one body of kind fluid.
   - name: water          # label [text]. Default "body<i>" (i = position in the list). Unique
-    kind: fluid          # fluid | boundary. Default fluid. Boundary particles form fixed walls
+    kind: fluid          # fluid | boundary | solid. Default fluid. Boundary particles form fixed walls;
+                         # a solid body needs a material with a `solid` section
     material: water      # the name of a material defined above. Required
     shape:               # the region the body fills. Required. Exactly one of:
                          #   box:        {lower: vector, upper: vector}      lower < upper per dim [m]
@@ -64,6 +91,13 @@ bodies:                  # the scene: a list of bodies, sampled on a lattice of 
     surface: 2.0         # free-surface height, measured along -gravity [m], for the hydrostatic
                          # start. Default 0. Required when hydrostatic is true, and then not below
                          # the top of the body; must stay 0 when hydrostatic is false
+
+  - name: block          # an elastic jelly block resting on the floor at the far end of the tank
+    kind: solid
+    material: jelly
+    shape: {box: {lower: [3.5, 0.0], upper: [3.9, 0.3]}}
+    fixed: false         # a solid body held at rest (a clamp: it carries stress but never moves).
+                         # Default false. Only for kind: solid
 
   - name: walls
     kind: boundary
@@ -101,6 +135,9 @@ sph:                     # discretisation
   density_diffusion:     # Molteni-Colagrossi density diffusion term
     delta: 0.1           # coefficient (0 = off). Default 0.1. Allowed: [0, 1]
   boundary: adami        # wall method: adami (Adami, Hu & Adams 2012). Default adami
+  artificial_stress:     # Monaghan (2000) artificial stress against the tensile instability (solids only)
+    epsilon: 0.3         # strength. Default 0.3 (0 = off). Allowed: [0, 1]
+    n: 4                 # exponent of (W(r)/W(dx)). Default 4. Whole number in [1, 8]
 
 time:                    # time stepping
   end: 1.0               # simulated end time [s]. Required. Must be > 0
@@ -137,6 +174,12 @@ run:                     # run control
                          # Default STOP. A plain name without '/'
   progress_interval: 2   # wall-clock seconds between progress lines. Default 2. >= 0
 
+parallel:                # MPI domain decomposition (one box per rank, recursive coordinate bisection)
+  rebalance_factor: 1.1  # recompute the boxes when the largest rank owns more than this times the
+                         # mean number of particles per rank. Default 1.1. >= 1
+
 checks:                  # safety checks that stop a run going wrong
   max_density_deviation: 0.5   # stop if |rho/rho0 - 1| exceeds this anywhere. Default 0.5. Allowed: (0, 1]
   min_dt_ratio: 1.0e-4   # stop if dt < min_dt_ratio * first dt. Default 1e-4. Allowed: [0, 1)
+  min_time_step: 1.0e-8  # refuse (before any particle is made) a deck whose stiffest solid needs an
+                         # acoustic time step below this [s]. Default 1e-8. Must be > 0

@@ -127,22 +127,42 @@ std::string resolvedYaml(const Config& c) {
     os << "domain:\n"
        << "  dim: " << dim << "\n"
        << "  lower: " << vec(c.domain.lower) << "\n"
-       << "  upper: " << vec(c.domain.upper) << "\n";
+       << "  upper: " << vec(c.domain.upper) << "\n"
+       << "  periodic: [";
+    for (int d = 0; d < dim; ++d) os << (d ? ", " : "") << deck::boolText(c.domain.periodic[static_cast<std::size_t>(d)]);
+    os << "]\n";
     os << "gravity: " << vec(c.gravity) << "\n";
     os << "materials:\n";
-    for (const auto& m : c.materials)
+    for (const auto& m : c.materials) {
         os << "  " << deck::yamlString(m.name) << ":\n"
            << "    rest_density: " << formatReal(m.rest_density) << "\n"
            << "    sound_speed: " << formatReal(m.sound_speed) << "\n"
            << "    viscosity: " << formatReal(m.viscosity) << "\n"
            << "    gamma: " << formatReal(m.gamma) << "\n";
+        if (m.solid.enabled) {
+            const SolidMaterialConfig& sc = m.solid;
+            auto yn = [](bool b) { return b ? "true" : "false"; };
+            os << "    solid:\n"
+               << "      preset: " << sc.preset << "\n"
+               << "      youngs_modulus: " << formatReal(sc.youngs_modulus) << "\n"
+               << "      poisson_ratio: " << formatReal(sc.poisson_ratio) << "\n"
+               << "      friction_angle: " << formatReal(sc.friction_angle) << "\n"
+               << "      dilatancy_angle: " << formatReal(sc.dilatancy_angle) << "\n"
+               << "      cohesion: " << formatReal(sc.cohesion) << "\n"
+               << "      cone: " << sc.cone << "\n"
+               << "      plasticity: " << yn(sc.plasticity) << "\n"
+               << "      tension_cracking: " << yn(sc.tension_cracking) << "\n"
+               << "      stress_scaling: " << yn(sc.stress_scaling) << "\n";
+        }
+    }
     os << "bodies:\n";
     for (const auto& b : c.bodies) {
         const std::string material =
             (b.material >= 0 && b.material < static_cast<int>(c.materials.size())) ? c.materials[b.material].name
                                                                                    : std::string("?");
         os << "  - name: " << deck::yamlString(b.name) << "\n"
-           << "    kind: " << (b.kind == BodyKind::Fluid ? "fluid" : "boundary") << "\n"
+           << "    kind: " << (b.kind == BodyKind::Fluid ? "fluid" : (b.kind == BodyKind::Solid ? "solid" : "boundary"))
+           << "\n"
            << "    material: " << deck::yamlString(material) << "\n"
            << "    shape:\n";
         std::vector<std::string> lines;
@@ -150,7 +170,8 @@ std::string resolvedYaml(const Config& c) {
         for (const auto& l : lines) os << "      " << l << "\n";
         os << "    velocity: " << vec(b.velocity) << "\n"
            << "    hydrostatic: " << deck::boolText(b.hydrostatic) << "\n"
-           << "    surface: " << formatReal(b.surface) << "\n";
+           << "    surface: " << formatReal(b.surface) << "\n"
+           << "    fixed: " << deck::boolText(b.fixed) << "\n";
     }
     os << "sph:\n"
        << "  dx: " << formatReal(c.sph.dx) << "\n"
@@ -162,7 +183,10 @@ std::string resolvedYaml(const Config& c) {
        << "    beta: " << formatReal(c.sph.av_beta) << "\n"
        << "  density_diffusion:\n"
        << "    delta: " << formatReal(c.sph.delta) << "\n"
-       << "  boundary: " << deck::yamlString(c.sph.boundary) << "\n";
+       << "  boundary: " << deck::yamlString(c.sph.boundary) << "\n"
+       << "  artificial_stress:\n"
+       << "    epsilon: " << formatReal(c.sph.as_epsilon) << "\n"
+       << "    n: " << c.sph.as_n << "\n";
     os << "time:\n"
        << "  end: " << formatReal(c.time.end) << "\n"
        << "  output_interval: " << formatReal(c.time.output_interval) << "\n"
@@ -188,9 +212,12 @@ std::string resolvedYaml(const Config& c) {
        << "  wall_limit: " << formatReal(c.run.wall_limit) << "\n"
        << "  stop_file: " << deck::yamlString(c.run.stop_file) << "\n"
        << "  progress_interval: " << formatReal(c.run.progress_interval) << "\n";
+    os << "parallel:\n"
+       << "  rebalance_factor: " << formatReal(c.parallel.rebalance_factor) << "\n";
     os << "checks:\n"
        << "  max_density_deviation: " << formatReal(c.checks.max_density_deviation) << "\n"
-       << "  min_dt_ratio: " << formatReal(c.checks.min_dt_ratio) << "\n";
+       << "  min_dt_ratio: " << formatReal(c.checks.min_dt_ratio) << "\n"
+       << "  min_time_step: " << formatReal(c.checks.min_time_step) << "\n";
     return os.str();
 }
 

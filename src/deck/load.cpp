@@ -6,6 +6,8 @@
 
 #include "deck/deck_internal.hpp"
 
+#include <amalgam/solid/params.hpp>
+
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -254,6 +256,9 @@ public:
         ctx_->fail(where_, keyPath(key), "missing required key '" + keyPath(key) + "'" + absentNote());
     }
 
+    bool present() const { return node_ != nullptr; }
+    Mark where() const { return where_; }
+
     //! A nested section; absent and not required gives an empty one.
     Section sub(const std::string& key, bool required) {
         const std::string pat = pattern_.empty() ? key : pattern_ + "." + key;
@@ -465,12 +470,48 @@ const std::vector<std::string> kOutputFields{"v", "rho", "p", "a", "drho", "m", 
 
 // ---------------------------------------------------------------- the whole deck
 
+// materials.<name>.solid: a preset fills every constant; explicit keys override it.
+SolidMaterialConfig readSolid(Section& sv, int dim) {
+    (void)dim;
+    SolidMaterialConfig sc;
+    sc.enabled = true;
+    static const std::vector<std::string> presets = {"none",        "elastic_jelly", "plastic_jelly", "dry_sand_20",
+                                                     "dry_sand_30", "dry_sand_40",   "wet_sand",      "cohesive_soil"};
+    const std::size_t pi = sv.choice("preset", presets, 0);
+    sc.preset = presets[pi];
+    if (pi > 0) {
+        solid::SolidPreset which{};
+        solid::solidPresetFromName(sc.preset, which);
+        const solid::SolidParams prm = solid::solidPreset(which);
+        sc.youngs_modulus = prm.E;
+        sc.poisson_ratio = prm.nu;
+        sc.friction_angle = static_cast<real>(solid::radToDeg(prm.phi));
+        sc.dilatancy_angle = static_cast<real>(solid::radToDeg(prm.psi));
+        sc.cohesion = prm.cohesion;
+        sc.plasticity = prm.plasticity;
+        sc.tension_cracking = prm.tension_cracking;
+        sc.stress_scaling = prm.stress_scaling;
+    }
+    sc.youngs_modulus = sv.number("youngs_modulus", sc.youngs_modulus, kPositive);
+    sc.poisson_ratio = sv.number("poisson_ratio", sc.poisson_ratio, interval(-1, true, 0.5, true));
+    sc.friction_angle = sv.number("friction_angle", sc.friction_angle, interval(0, false, 89, false));
+    sc.dilatancy_angle = sv.number("dilatancy_angle", sc.dilatancy_angle, interval(0, false, 89, false));
+    sc.cohesion = sv.number("cohesion", sc.cohesion, kNonNegative);
+    static const std::vector<std::string> cones = {"auto", "compression", "plane_strain", "extension"};
+    sc.cone = cones[sv.choice("cone", cones, 0)];
+    sc.plasticity = sv.boolean("plasticity", sc.plasticity);
+    sc.tension_cracking = sv.boolean("tension_cracking", sc.tension_cracking);
+    sc.stress_scaling = sv.boolean("stress_scaling", sc.stress_scaling);
+    return sc;
+}
+
 Config buildConfig(const Context& ctx, const DNode& root) {
     if (root.type == DNode::Type::Null) ctx.fail(Mark{}, "", "the deck is empty");
     Config cfg;
     Section top(ctx, &root, Mark{}, "", "");
 
     // domain
+    Mark periodic_mark{};
     {
         Section d = top.sub("domain", true);
         const Val dimv = d.require("dim");
@@ -487,6 +528,21 @@ Config buildConfig(const Context& ctx, const DNode& root) {
                          std::string("domain.lower must be < domain.upper in every dimension; in ") +
                              axisName(k) + ": lower = " + num(cfg.domain.lower[k]) +
                              ", upper = " + num(cfg.domain.upper[k]));
+        if (auto pv = d.get("periodic")) {
+            periodic_mark = pv->at();
+            const DNode& n = *pv->node;
+            const std::string expect = std::string("a list of ") + (dim == 2 ? "2" : "3") +
+                                       " booleans (one per axis), e.g. " +
+                                       (dim == 2 ? "[true, false]" : "[true, false, false]");
+            if (n.type != DNode::Type::Seq || static_cast<long>(n.seq.size()) != dim)
+                ctx.fail(pv->at(), pv->path,
+                         pv->path + ": expected " + expect + ", got " +
+                             (n.type == DNode::Type::Seq ? std::to_string(n.seq.size()) + " entries" : describe(n)));
+            for (std::size_t i = 0; i < n.seq.size(); ++i) {
+                const Val item{&n.seq[i], pv->at(), pv->path + "[" + std::to_string(i) + "]"};
+                cfg.domain.periodic[i] = readBool(ctx, item);
+            }
+        }
         d.finish();
     }
     const int dim = cfg.domain.dim;
@@ -494,6 +550,13 @@ Config buildConfig(const Context& ctx, const DNode& root) {
     cfg.gravity = top.vector("gravity", dim, cfg.gravity);
 
     // materials: a map name -> properties, in document order
+    struct SolidMark {
+        std::size_t material;
+        Mark at;
+        std::string path;
+    };
+    std::vector<SolidMark> solid_marks;
+    Mark min_time_step_mark;
     {
         const Val mv = top.require("materials");
         const std::string example = " (e.g. materials: {water: {sound_speed: 40}})";
@@ -533,9 +596,25 @@ Config buildConfig(const Context& ctx, const DNode& root) {
             MaterialConfig mc;
             mc.name = e.key;
             mc.rest_density = m.number("rest_density", mc.rest_density, kPositive);
-            mc.sound_speed = m.requireNumber("sound_speed", kPositive);
             mc.viscosity = m.number("viscosity", mc.viscosity, kNonNegative);
             mc.gamma = m.number("gamma", mc.gamma, interval(1, false, 20, false));
+            {
+                Section sv = m.sub("solid", false);
+                if (sv.present()) {
+                    mc.solid = readSolid(sv, dim);
+                    solid_marks.push_back({cfg.materials.size(), sv.where(), path + ".solid"});
+                }
+                sv.finish();
+            }
+            if (auto cv = m.get("sound_speed")) {
+                mc.sound_speed = static_cast<real>(readNumber(ctx, *cv, kPositive));
+            } else if (mc.solid.enabled) {
+                // a solid's Tait sound speed defaults to its bulk wave speed sqrt(K / rho0)
+                const double K = mc.solid.youngs_modulus / (3 * (1 - 2 * double(mc.solid.poisson_ratio)));
+                mc.sound_speed = static_cast<real>(std::sqrt(K / mc.rest_density));
+            } else {
+                m.requireNumber("sound_speed", kPositive); // fails with the usual message
+            }
             m.finish();
             cfg.materials.push_back(mc);
         }
@@ -572,7 +651,17 @@ Config buildConfig(const Context& ctx, const DNode& root) {
                              "duplicate body name '" + bc.name + "' (bodies[" + std::to_string(j) +
                                  "] has it too)");
                 }
-            bc.kind = b.choice("kind", {"fluid", "boundary"}, 0) == 0 ? BodyKind::Fluid : BodyKind::Boundary;
+            {
+                const std::size_t k = b.choice("kind", {"fluid", "boundary", "solid"}, 0);
+                bc.kind = k == 0 ? BodyKind::Fluid : (k == 1 ? BodyKind::Boundary : BodyKind::Solid);
+            }
+            const std::optional<Val> fixed_val = b.get("fixed");
+            if (fixed_val) {
+                bc.fixed = readBool(ctx, *fixed_val);
+                if (bc.fixed && bc.kind != BodyKind::Solid)
+                    ctx.fail(fixed_val->at(), fixed_val->path,
+                             fixed_val->path + ": only a solid body can be fixed (kind: solid); walls are always at rest");
+            }
             {
                 const Val mv = b.require("material");
                 const std::string name = readString(ctx, mv);
@@ -585,6 +674,14 @@ Config buildConfig(const Context& ctx, const DNode& root) {
                     ctx.fail(mv.at(), mv.path, msg);
                 }
                 bc.material = static_cast<int>(it - material_names.begin());
+                const bool solid_mat = cfg.materials[bc.material].solid.enabled;
+                if (bc.kind == BodyKind::Solid && !solid_mat)
+                    ctx.fail(mv.at(), mv.path,
+                             mv.path + ": a solid body needs a material with a 'solid' section; material '" + name +
+                                 "' has none (add materials." + name + ".solid: {preset: elastic_jelly} or its constants)");
+                if (bc.kind == BodyKind::Fluid && solid_mat)
+                    ctx.fail(mv.at(), mv.path,
+                             mv.path + ": material '" + name + "' is a solid (it has a 'solid' section); use it with kind: solid");
             }
             {
                 const Val sv = b.require("shape");
@@ -636,6 +733,12 @@ Config buildConfig(const Context& ctx, const DNode& root) {
         }
         s.choice("boundary", {"adami"}, 0);
         cfg.sph.boundary = "adami";
+        {
+            Section as = s.sub("artificial_stress", false);
+            cfg.sph.as_epsilon = as.number("epsilon", cfg.sph.as_epsilon, interval(0, false, 1, false));
+            if (auto nv = as.get("n")) cfg.sph.as_n = static_cast<int>(readInteger(ctx, *nv, interval(1, false, 8, false)));
+            as.finish();
+        }
         s.finish();
     }
 
@@ -708,13 +811,44 @@ Config buildConfig(const Context& ctx, const DNode& root) {
         r.finish();
     }
 
+    // parallel
+    {
+        Section pl = top.sub("parallel", false);
+        cfg.parallel.rebalance_factor =
+            pl.number("rebalance_factor", cfg.parallel.rebalance_factor, interval(1, false, kInf, true));
+        pl.finish();
+    }
+
     // checks
     {
         Section c = top.sub("checks", false);
         cfg.checks.max_density_deviation =
             c.number("max_density_deviation", cfg.checks.max_density_deviation, interval(0, true, 1, false));
         cfg.checks.min_dt_ratio = c.number("min_dt_ratio", cfg.checks.min_dt_ratio, interval(0, false, 1, true));
+        if (auto mv = c.get("min_time_step")) {
+            min_time_step_mark = mv->at();
+            cfg.checks.min_time_step = static_cast<real>(readNumber(ctx, *mv, kPositive));
+        }
         c.finish();
+    }
+
+    // stiff solids: the time step follows the P-wave speed; refuse decks that cannot run
+    for (const SolidMark& sm : solid_marks) {
+        const MaterialConfig& mc = cfg.materials[sm.material];
+        const double E = mc.solid.youngs_modulus, nu = mc.solid.poisson_ratio, rho0 = mc.rest_density;
+        const double K = E / (3 * (1 - 2 * nu)), G = E / (2 * (1 + nu));
+        const double cp = std::sqrt((K + 4 * G / 3) / rho0);
+        const double c = std::max(cp, double(mc.sound_speed));
+        const double h = double(cfg.sph.h_factor) * cfg.sph.dx;
+        const double dt = cfg.time.cfl_acoustic * h / c;
+        if (dt < cfg.checks.min_time_step) {
+            std::ostringstream o;
+            o << sm.path << ": E = " << E << " Pa, nu = " << nu << ", rest_density = " << rho0
+              << " give a P-wave speed sqrt((K + 4G/3)/rho) = " << cp << " m/s, so the acoustic time step "
+              << "time.cfl.acoustic * h / c = " << dt << " s is below checks.min_time_step = " << cfg.checks.min_time_step
+              << " s; lower youngs_modulus or poisson_ratio, raise sph.dx, or lower checks.min_time_step";
+            ctx.fail(sm.at, sm.path, o.str());
+        }
     }
     top.finish();
 
@@ -729,6 +863,24 @@ Config buildConfig(const Context& ctx, const DNode& root) {
                          " (" + num(extent) + " m) holds fewer than " + num(kMinParticlesPerSide) +
                          " particles; make sph.dx <= " + num(extent / kMinParticlesPerSide));
     }
+    // a periodic axis: the lattice must tile it, and it must be longer than twice the halo
+    // (kernel support 2h plus the neighbour skin h/2), or a particle would meet its own image
+    for (int d = 0; d < dim; ++d) {
+        if (!cfg.domain.periodic[static_cast<std::size_t>(d)]) continue;
+        const double extent = cfg.domain.upper[d] - cfg.domain.lower[d];
+        const double cells = extent / dx;
+        if (std::abs(cells - std::round(cells)) > 1e-6 * cells)
+            ctx.fail(periodic_mark, "domain.periodic",
+                     std::string("domain.periodic: the extent in ") + axisName(d) + " (" + num(extent) +
+                         " m) must be a whole multiple of sph.dx = " + num(dx) +
+                         " so the particle lattice tiles the periodic axis (it holds " + num(cells) + " spacings)");
+        const double halo = 2.5 * cfg.sph.h_factor * dx;
+        if (extent < 2 * halo)
+            ctx.fail(periodic_mark, "domain.periodic",
+                     std::string("domain.periodic: the extent in ") + axisName(d) + " (" + num(extent) +
+                         " m) must be at least twice the halo width 2.5 h = " + num(halo) +
+                         " m (kernel support 2h plus a skin of h/2)");
+    }
 
     bool any_fluid = false;
     const bool gravity_zero = norm2(cfg.gravity) == 0;
@@ -737,7 +889,7 @@ Config buildConfig(const Context& ctx, const DNode& root) {
         const BodyMarks& mk = body_marks[i];
         const std::string path = "bodies[" + std::to_string(i) + "]";
         const std::string who = path + " ('" + b.name + "')";
-        any_fluid = any_fluid || b.kind == BodyKind::Fluid;
+        any_fluid = any_fluid || b.kind == BodyKind::Fluid || b.kind == BodyKind::Solid;
 
         const Bounds bb = boundsOf(b.shape, dim);
         for (int d = 0; d < dim; ++d) {
@@ -781,7 +933,7 @@ Config buildConfig(const Context& ctx, const DNode& root) {
         }
     }
     if (!any_fluid)
-        ctx.fail(bodies_val.at(), "bodies", "bodies: at least one body must have kind: fluid");
+        ctx.fail(bodies_val.at(), "bodies", "bodies: at least one body must move (kind: fluid or solid)");
 
     return cfg;
 }

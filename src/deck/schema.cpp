@@ -18,16 +18,19 @@ const std::vector<SectionSchema>& schema() {
     // body; "bodies[].shape" is any shape, also when nested in a union or difference.
     static const std::vector<SectionSchema> s = {
         {"", {"domain", "gravity", "materials", "bodies", "sph", "time", "output", "checkpoint", "run",
-              "checks"}},
-        {"domain", {"dim", "lower", "upper"}},
-        {"materials.<name>", {"rest_density", "sound_speed", "viscosity", "gamma"}},
-        {"bodies[]", {"name", "kind", "material", "shape", "velocity", "hydrostatic", "surface"}},
+              "checks", "parallel"}},
+        {"domain", {"dim", "lower", "upper", "periodic"}},
+        {"materials.<name>", {"rest_density", "sound_speed", "viscosity", "gamma", "solid"}},
+        {"materials.<name>.solid", {"preset", "youngs_modulus", "poisson_ratio", "friction_angle", "dilatancy_angle",
+                                    "cohesion", "cone", "plasticity", "tension_cracking", "stress_scaling"}},
+        {"bodies[]", {"name", "kind", "material", "shape", "velocity", "hydrostatic", "surface", "fixed"}},
         {"bodies[].shape", {"box", "sphere", "cylinder", "union", "difference"}},
         {"bodies[].shape.box", {"lower", "upper"}},
         {"bodies[].shape.sphere", {"center", "radius"}},
         {"bodies[].shape.cylinder", {"center", "radius", "length", "axis"}},
         {"sph", {"dx", "h_factor", "kernel", "density", "artificial_viscosity", "density_diffusion",
-                 "boundary"}},
+                 "boundary", "artificial_stress"}},
+        {"sph.artificial_stress", {"epsilon", "n"}},
         {"sph.artificial_viscosity", {"alpha", "beta"}},
         {"sph.density_diffusion", {"delta"}},
         {"time", {"end", "output_interval", "cfl", "dt_max", "max_steps"}},
@@ -35,7 +38,8 @@ const std::vector<SectionSchema>& schema() {
         {"output", {"dir", "prefix", "fields", "precision"}},
         {"checkpoint", {"interval", "wall_interval", "keep_previous"}},
         {"run", {"wall_limit", "stop_file", "progress_interval"}},
-        {"checks", {"max_density_deviation", "min_dt_ratio"}},
+        {"parallel", {"rebalance_factor"}},
+        {"checks", {"max_density_deviation", "min_dt_ratio", "min_time_step"}},
     };
     return s;
 }

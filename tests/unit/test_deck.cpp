@@ -98,6 +98,18 @@ void requireSameConfig(const Config& a, const Config& b) {
         REQUIRE(a.materials[i].sound_speed == b.materials[i].sound_speed);
         REQUIRE(a.materials[i].viscosity == b.materials[i].viscosity);
         REQUIRE(a.materials[i].gamma == b.materials[i].gamma);
+        const SolidMaterialConfig &sa = a.materials[i].solid, &sb = b.materials[i].solid;
+        REQUIRE(sa.enabled == sb.enabled);
+        REQUIRE(sa.preset == sb.preset);
+        REQUIRE(sa.youngs_modulus == sb.youngs_modulus);
+        REQUIRE(sa.poisson_ratio == sb.poisson_ratio);
+        REQUIRE(sa.friction_angle == sb.friction_angle);
+        REQUIRE(sa.dilatancy_angle == sb.dilatancy_angle);
+        REQUIRE(sa.cohesion == sb.cohesion);
+        REQUIRE(sa.cone == sb.cone);
+        REQUIRE(sa.plasticity == sb.plasticity);
+        REQUIRE(sa.tension_cracking == sb.tension_cracking);
+        REQUIRE(sa.stress_scaling == sb.stress_scaling);
     }
     REQUIRE(a.bodies.size() == b.bodies.size());
     for (std::size_t i = 0; i < a.bodies.size(); ++i) {
@@ -108,6 +120,7 @@ void requireSameConfig(const Config& a, const Config& b) {
         requireSameVec(a.bodies[i].velocity, b.bodies[i].velocity);
         REQUIRE(a.bodies[i].hydrostatic == b.bodies[i].hydrostatic);
         REQUIRE(a.bodies[i].surface == b.bodies[i].surface);
+        REQUIRE(a.bodies[i].fixed == b.bodies[i].fixed);
     }
     REQUIRE(a.sph.dx == b.sph.dx);
     REQUIRE(a.sph.h_factor == b.sph.h_factor);
@@ -117,6 +130,8 @@ void requireSameConfig(const Config& a, const Config& b) {
     REQUIRE(a.sph.av_beta == b.sph.av_beta);
     REQUIRE(a.sph.delta == b.sph.delta);
     REQUIRE(a.sph.boundary == b.sph.boundary);
+    REQUIRE(a.sph.as_epsilon == b.sph.as_epsilon);
+    REQUIRE(a.sph.as_n == b.sph.as_n);
     REQUIRE(a.time.end == b.time.end);
     REQUIRE(a.time.output_interval == b.time.output_interval);
     REQUIRE(a.time.cfl_acoustic == b.time.cfl_acoustic);
@@ -136,6 +151,7 @@ void requireSameConfig(const Config& a, const Config& b) {
     REQUIRE(a.run.progress_interval == b.run.progress_interval);
     REQUIRE(a.checks.max_density_deviation == b.checks.max_density_deviation);
     REQUIRE(a.checks.min_dt_ratio == b.checks.min_dt_ratio);
+    REQUIRE(a.checks.min_time_step == b.checks.min_time_step);
 }
 
 //! Key paths of a YAML tree in the pattern form of deckKeyPaths().
@@ -354,7 +370,7 @@ TEST_CASE("deck: unknown and misspelt keys name the place and the nearest key", 
     SECTION("far from every key: list the allowed ones") {
         const DeckError e = errorOf(with("  dx: 0.02\n", "  dx: 0.02\n  resolution: 3\n"));
         CHECK(e.message == "unknown key 'resolution' in section 'sph' (allowed: dx, h_factor, kernel, density, "
-                           "artificial_viscosity, density_diffusion, boundary)");
+                           "artificial_viscosity, density_diffusion, boundary, artificial_stress)");
     }
     SECTION("misspelt key in a body") {
         const DeckError e = errorOf(with("    material: water", "    materail: water"));
@@ -393,7 +409,7 @@ TEST_CASE("deck: wrong types name the key and the expected type", "[deck]") {
           "time.max_steps: expected a whole number, got '1.5'");
     CHECK(errorOf(with("sph:\n  dx: 0.02\n", "sph: 0.02\n")).message ==
           "sph: expected a section with keys (dx, h_factor, kernel, density, artificial_viscosity, "
-          "density_diffusion, boundary), got '0.02'");
+          "density_diffusion, boundary, artificial_stress), got '0.02'");
     CHECK(errorOf(with("- name: column", "- name: [a, b]")).message ==
           "bodies[0].name: expected a string, got a list");
     CHECK(errorOf(kBase + "output: {fields: v}\n").message ==
@@ -445,8 +461,8 @@ TEST_CASE("deck: enumerations list the allowed values", "[deck]") {
           "deck.yaml:16:11: error: sph.kernel must be one of wendland_c2, cubic_spline; got 'gauss'");
     CHECK(errorOf(with("  dx: 0.02\n", "  dx: 0.02\n  kernel: cubic_splin\n")).message ==
           "sph.kernel must be one of wendland_c2, cubic_spline; got 'cubic_splin' (did you mean 'cubic_spline'?)");
-    CHECK(errorOf(with("    material: water\n", "    material: water\n    kind: solid\n")).message ==
-          "bodies[0].kind must be one of fluid, boundary; got 'solid'");
+    CHECK(errorOf(with("    material: water\n", "    material: water\n    kind: liquid\n")).message ==
+          "bodies[0].kind must be one of fluid, boundary, solid; got 'liquid'");
     CHECK(errorOf(kBase + "output: {fields: [v, rhoo]}\n").message ==
           "output.fields[1] must be one of v, rho, p, a, drho, m, id, kind, material; got 'rhoo' (did you mean 'rho'?)");
     CHECK(errorOf(kBase + "output: {precision: double}\n").message ==
@@ -500,7 +516,7 @@ TEST_CASE("deck: cross-key conflicts are explained", "[deck]") {
     }
     SECTION("at least one fluid body") {
         CHECK(errorOf(with("    material: water\n", "    material: water\n    kind: boundary\n")).message ==
-              "bodies: at least one body must have kind: fluid");
+              "bodies: at least one body must move (kind: fluid or solid)");
     }
     SECTION("duplicate material names") {
         const DeckError e = errorOf(with("    sound_speed: 20\n", "    sound_speed: 20\n  water:\n    sound_speed: 30\n"));
@@ -643,10 +659,16 @@ TEST_CASE("deck: the reference deck loads strictly and is the documented dam bre
     CHECK(c.deck_path == kRef);
     CHECK(c.domain.dim == 2);
     CHECK(c.sph.dx == real(0.05));
-    REQUIRE(c.materials.size() == 1);
-    REQUIRE(c.bodies.size() == 2);
+    REQUIRE(c.materials.size() == 2);
+    REQUIRE(c.bodies.size() == 3);
     const BodyConfig& water = c.bodies[0];
-    const BodyConfig& walls = c.bodies[1];
+    const BodyConfig& block = c.bodies[1];
+    const BodyConfig& walls = c.bodies[2];
+    CHECK(block.kind == BodyKind::Solid);
+    CHECK(c.materials[1].solid.enabled);
+    CHECK(c.materials[1].solid.preset == "elastic_jelly");
+    CHECK(c.materials[1].solid.youngs_modulus == real(1e5));
+    CHECK_FALSE(c.materials[0].solid.enabled);
     CHECK(water.kind == BodyKind::Fluid);
     CHECK(walls.kind == BodyKind::Boundary);
     REQUIRE(walls.shape.kind == Shape::Kind::Difference);
@@ -711,4 +733,47 @@ TEST_CASE("deck: every key the reader knows is in the reference deck, and its sh
     for (const char* key : {"sph.kernel", "materials.<name>.sound_speed", "bodies[].shape.box.lower",
                             "bodies[].shape.cylinder.axis", "time.cfl.viscous", "checks.min_dt_ratio"})
         CHECK(std::find(known.begin(), known.end(), key) != known.end());
+}
+
+TEST_CASE("deck: solid materials, presets, fixed bodies and the stiffness limit", "[deck][solid]") {
+    const std::string solid_mat = "  jelly:\n    rest_density: 1100\n    solid: {preset: dry_sand_30, cohesion: 50}\n";
+    const std::string base = with("materials:\n", "materials:\n" + solid_mat);
+    const Config c = loadDeckFromString(base, "deck.yaml", {"bodies[0].kind=solid", "bodies[0].material=jelly"});
+    REQUIRE(c.materials.size() == 2);
+    const MaterialConfig& m = c.materials[0].solid.enabled ? c.materials[0] : c.materials[1];
+    CHECK(m.solid.preset == "dry_sand_30");
+    CHECK(m.solid.friction_angle == Approx(30).epsilon(1e-12)); // from the preset
+    CHECK(m.solid.cohesion == real(50));                         // explicit key wins
+    CHECK(m.solid.tension_cracking);
+    CHECK(m.solid.stress_scaling);
+    // sound speed defaults to the bulk wave speed sqrt(K / rho0)
+    const double K = m.solid.youngs_modulus / (3 * (1 - 2 * double(m.solid.poisson_ratio)));
+    CHECK(m.sound_speed == Approx(std::sqrt(K / 1100)).epsilon(1e-12));
+    const Config again = loadDeckFromString(c.resolved_yaml, "resolved.yaml");
+    requireSameConfig(c, again);
+
+    // a solid body needs a solid material, a solid material needs a solid body
+    CHECK(errorOf(base, {"bodies[0].kind=solid"}).message.find("a solid body needs a material with a 'solid' section") !=
+          std::string::npos);
+    CHECK(errorOf(base, {"bodies[0].material=jelly"}).message.find("is a solid") != std::string::npos);
+    // fixed only for solids
+    CHECK(errorOf(base, {"bodies[0].fixed=true"}).message.find("only a solid body can be fixed") != std::string::npos);
+    // Poisson ratio must stay below 0.5, naming the key and the range
+    const DeckError nu = errorOf(base, {"bodies[0].kind=solid", "bodies[0].material=jelly",
+                                        "materials.jelly.solid.poisson_ratio=0.5"});
+    CHECK(nu.key_path == "materials.jelly.solid.poisson_ratio");
+    CHECK(nu.message.find("(-1, 0.5)") != std::string::npos);
+    // nu = 0.499 and E = 1e9 Pa: a P-wave speed of ~13 km/s; runs with the default limit ...
+    const Config stiff = loadDeckFromString(base, "deck.yaml",
+                                            {"bodies[0].kind=solid", "bodies[0].material=jelly",
+                                             "materials.jelly.solid.poisson_ratio=0.499",
+                                             "materials.jelly.solid.youngs_modulus=1e9"});
+    CHECK(stiff.materials.size() == 2);
+    // ... and is refused before any particle is made when the step would be below the limit
+    const DeckError st = errorOf(base, {"bodies[0].kind=solid", "bodies[0].material=jelly",
+                                        "materials.jelly.solid.poisson_ratio=0.499",
+                                        "materials.jelly.solid.youngs_modulus=1e9", "checks.min_time_step=1e-6"});
+    CHECK(st.message.find("P-wave speed") != std::string::npos);
+    CHECK(st.message.find("checks.min_time_step") != std::string::npos);
+    CHECK(st.key_path == "materials.jelly.solid");
 }

@@ -10,6 +10,7 @@
 #include <amalgam/core/types.hpp>
 #include <amalgam/scene/shape.hpp>
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -17,12 +18,29 @@ namespace amalgam {
 
 enum class KernelType { CubicSpline, WendlandC2 };
 enum class DensityMethod { Continuity, Summation };
-enum class BodyKind { Fluid, Boundary };
+enum class BodyKind { Fluid, Boundary, Solid };
 enum class OutputPrecision { Float32, Float64 };
 
 struct DomainConfig {
     int dim{2};            //!< domain.dim: 2 or 3 (required)
     Vec3 lower{}, upper{}; //!< domain.lower / domain.upper [m] (required); particles leaving stop the run
+    //! domain.periodic: per axis; a periodic axis wraps particles from upper back to lower
+    std::array<bool, 3> periodic{false, false, false};
+};
+
+//! materials.<name>.solid: the elastoplastic (Drucker-Prager) part of a material.
+struct SolidMaterialConfig {
+    bool enabled{false};          //!< the material has a `solid` section
+    std::string preset{"none"};   //!< solid.preset: none | elastic_jelly | plastic_jelly | dry_sand_20 | dry_sand_30 | dry_sand_40 | wet_sand | cohesive_soil
+    real youngs_modulus{1e5};     //!< solid.youngs_modulus E [Pa]
+    real poisson_ratio{0.3};      //!< solid.poisson_ratio nu, in (-1, 0.5)
+    real friction_angle{0};       //!< solid.friction_angle phi [degrees]
+    real dilatancy_angle{0};      //!< solid.dilatancy_angle psi [degrees]
+    real cohesion{0};             //!< solid.cohesion k_c [Pa]
+    std::string cone{"auto"};     //!< solid.cone: auto (2D plane strain, 3D compression) | compression | plane_strain | extension
+    bool plasticity{false};       //!< solid.plasticity: flow rule (lambda_dot term of eq. 5)
+    bool tension_cracking{false}; //!< solid.tension_cracking: return mapping (9)-(10)
+    bool stress_scaling{false};   //!< solid.stress_scaling: return mapping (11)-(13)
 };
 
 struct MaterialConfig {
@@ -31,11 +49,13 @@ struct MaterialConfig {
     real sound_speed{0};      //!< materials.<name>.sound_speed [m/s] (required, > 0)
     real viscosity{0};        //!< materials.<name>.viscosity, dynamic [Pa s]
     real gamma{7};            //!< materials.<name>.gamma, Tait exponent
+    SolidMaterialConfig solid; //!< materials.<name>.solid (absent: not a solid)
 };
 
 struct BodyConfig {
     std::string name;     //!< bodies[i].name
-    BodyKind kind{BodyKind::Fluid}; //!< bodies[i].kind: fluid | boundary
+    BodyKind kind{BodyKind::Fluid}; //!< bodies[i].kind: fluid | boundary | solid
+    bool fixed{false};    //!< bodies[i].fixed: a solid body held at rest (a clamp)
     int material{0};      //!< index into materials (deck gives the name)
     Shape shape;          //!< bodies[i].shape
     Vec3 velocity{};      //!< bodies[i].velocity [m/s]
@@ -52,6 +72,8 @@ struct SphConfig {
     real av_beta{0.0};          //!< sph.artificial_viscosity.beta
     real delta{0.1};            //!< sph.density_diffusion.delta (0 = off); Molteni-Colagrossi term
     std::string boundary{"adami"}; //!< sph.boundary: wall method (adami: Adami, Hu & Adams 2012)
+    real as_epsilon{0.3};       //!< sph.artificial_stress.epsilon (Monaghan 2000; 0 = off; solids only)
+    int as_n{4};                //!< sph.artificial_stress.n: exponent of (W(r)/W(dx))
 };
 
 struct TimeConfig {
@@ -83,9 +105,16 @@ struct RunConfig {
     real progress_interval{2};   //!< run.progress_interval: wall seconds between progress lines
 };
 
+struct ParallelConfig {
+    //! parallel.rebalance_factor: recompute the decomposition when max/mean owned particles
+    //! per rank exceeds this (>= 1)
+    real rebalance_factor{1.1};
+};
+
 struct ChecksConfig {
     real max_density_deviation{0.5}; //!< checks.max_density_deviation: stop if |rho/rho0 - 1| exceeds
     real min_dt_ratio{1e-4};         //!< checks.min_dt_ratio: stop if dt < ratio * first dt
+    real min_time_step{1e-8};        //!< checks.min_time_step [s]: a deck whose stiffest material needs a smaller step is refused
 };
 
 struct Config {
@@ -99,6 +128,7 @@ struct Config {
     CheckpointConfig checkpoint;
     RunConfig run;
     ChecksConfig checks;
+    ParallelConfig parallel;
 
     std::string deck_path;      //!< file the deck came from
     std::string resolved_yaml;  //!< the fully resolved deck (defaults included), as YAML text
