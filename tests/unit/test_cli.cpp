@@ -8,6 +8,7 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -206,13 +207,23 @@ TEST_CASE("restart from a checkpoint ends bitwise identical to a straight run", 
     CHECK(sa.time == sb.time);
     CHECK(sa.dt == sb.dt);
     REQUIRE(pa.n_owned == pb.n_owned);
-    for (auto [fa, fb] : {std::pair{pa.realFields(), pb.realFields()}}) {
-        for (std::size_t k = 0; k < fa.size(); ++k) {
-            INFO("field " << fa[k].name);
-            CHECK(std::memcmp(fa[k].data->data(), fb[k].data->data(), fa[k].data->size() * sizeof(real)) == 0);
-        }
-    }
+    // compare particle by particle (by global id): the slot order is an implementation detail
+    auto byId = [](Particles& p) {
+        std::vector<std::size_t> perm(p.n_owned);
+        for (std::size_t k = 0; k < perm.size(); ++k) perm[k] = k;
+        std::sort(perm.begin(), perm.end(), [&](std::size_t a, std::size_t b) { return p.id[a] < p.id[b]; });
+        p.permute(perm);
+    };
+    byId(pa);
+    byId(pb);
     CHECK(pa.id == pb.id);
+    auto fa = pa.realFields(), fb = pb.realFields();
+    REQUIRE(fa.size() == fb.size());
+    for (std::size_t k = 0; k < fa.size(); ++k) {
+        INFO("field " << fa[k].name);
+        REQUIRE(fa[k].data->size() == fb[k].data->size());
+        CHECK(std::memcmp(fa[k].data->data(), fb[k].data->data(), fa[k].data->size() * sizeof(real)) == 0);
+    }
     // the restarted run's XDMF master lists the whole series, as the straight run's does
     CHECK(sb.outputs.size() == sa.outputs.size());
 }
