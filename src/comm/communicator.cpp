@@ -6,7 +6,18 @@ Communicator::Communicator() : impl_(std::make_unique<Impl>()) {
     MPI_Comm_rank(impl_->comm, &rank_);
     MPI_Comm_size(impl_->comm, &size_);
 }
+Communicator::Communicator(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {
+    MPI_Comm_rank(impl_->comm, &rank_);
+    MPI_Comm_size(impl_->comm, &size_);
+}
 Communicator::~Communicator() = default;
+
+std::unique_ptr<Communicator> Communicator::split(int color) const {
+    auto impl = std::make_unique<Impl>();
+    MPI_Comm_split(impl_->comm, color, rank_, &impl->comm);
+    impl->owned = true;
+    return std::unique_ptr<Communicator>(new Communicator(std::move(impl)));
+}
 
 void Communicator::broadcastString(std::string& s) const {
     long long n = static_cast<long long>(s.size());

@@ -55,8 +55,22 @@ Simulation::Simulation(const Config& cfg, const Communicator& comm) : cfg_(cfg),
         fp_.eos[m] = TaitEos(mc.rest_density, mc.sound_speed, mc.gamma);
         fp_.mu[m] = mc.viscosity;
     }
-    cells_.setGeometry(cfg_.domain.dim, cfg_.domain.lower, cfg_.domain.upper, fp_.kernel.support(),
-                       fp_.kernel.support());
+    const real support = fp_.kernel.support();
+    skin_ = skin_used_ = real(0.25) * support; // h/2: ghosts reach 2.5 h
+    bool periodic = false;
+    for (int d = 0; d < cfg_.domain.dim; ++d) periodic = periodic || cfg_.domain.periodic[static_cast<std::size_t>(d)];
+    // periodic images of ghosts lie up to support + skin beyond the domain: keep them in cells
+    // of their own (the grid is global and the same on every rank)
+    cells_.setGeometry(cfg_.domain.dim, cfg_.domain.lower, cfg_.domain.upper, support,
+                       periodic ? 2 * support + skin_ : support);
+    DomainOptions dopt;
+    dopt.dim = cfg_.domain.dim;
+    dopt.lower = cfg_.domain.lower;
+    dopt.upper = cfg_.domain.upper;
+    dopt.periodic = cfg_.domain.periodic;
+    dopt.ghost_width = support + skin_;
+    dopt.rebalance_factor = cfg_.parallel.rebalance_factor;
+    dom_ = std::make_unique<DomainComm>(comm_, dopt);
     writer_ = std::make_unique<ParticleWriter>(cfg_, comm_);
 }
 
@@ -65,11 +79,15 @@ Simulation::~Simulation() = default;
 FluidView Simulation::view() const {
     return FluidView{p_.x.data(),  p_.y.data(),   p_.z.data(),  p_.vx.data(),       p_.vy.data(),
                      p_.vz.data(), p_.rho.data(), p_.p.data(),  p_.m.data(),        p_.kind.data(),
-                     p_.material.data(), wvx_.data(), wvy_.data(), wvz_.data()};
+                     p_.material.data(), p_.wvx.data(), p_.wvy.data(), p_.wvz.data()};
 }
 
 void Simulation::initialize() {
     buildScene(cfg_, comm_, p_);
+    // the builder gives each rank a block of ids; cut the domain by the particles and send them
+    // to their owners
+    dom_->decompose(p_);
+    redistribute();
     st_ = RunState{};
     st_.next_output = cfg_.time.output_interval > 0 ? 0 : 0;
     st_.next_checkpoint = cfg_.checkpoint.interval > 0 ? cfg_.checkpoint.interval : 0;
@@ -84,22 +102,71 @@ void Simulation::initialize() {
 void Simulation::restart(const std::string& checkpoint) {
     readCheckpoint(checkpoint, p_, st_, comm_, cfg_.domain.dim);
     writer_->writeMaster(st_);
+    // each rank read a slab of the file: cut the domain by the particles, send them home
+    dom_->decompose(p_);
+    redistribute();
     rebuildNeighbors();
-    wvx_.assign(p_.size(), 0); wvy_.assign(p_.size(), 0); wvz_.assign(p_.size(), 0);
     check("restart state");
     limiter_ = "restart";
 }
 
-void Simulation::rebuildNeighbors() {
+void Simulation::redistribute() { redistributeWith(skin_); }
+
+void Simulation::redistributeWith(real skin) {
     const double t0 = now();
-    cells_.build(p_);
+    dom_->migrate(p_, /*rebalance=*/true);
+    cells_.sortOwned(p_);
+    skin_used_ = skin;
+    dom_->setGhostWidth(fp_.kernel.support() + skin_used_);
+    dom_->rebuildGhosts(p_);
+    const std::size_t n = p_.n_owned;
+    xref_.assign(p_.x.begin(), p_.x.begin() + static_cast<long>(n));
+    yref_.assign(p_.y.begin(), p_.y.begin() + static_cast<long>(n));
+    zref_.assign(p_.z.begin(), p_.z.begin() + static_cast<long>(n));
+    ++redistributions_;
+    balance_ = dom_->imbalance(p_);
+    t_.domain += now() - t0;
+}
+
+bool Simulation::needsRedistribute(double dt) {
+    const real hdt = real(0.5) * dt;
+    const long n = static_cast<long>(p_.n_owned);
+    double d2max = 0;
+#pragma omp parallel for schedule(static) reduction(max : d2max)
+    for (long i = 0; i < n; ++i) {
+        if (p_.kind[i] != kFluid) continue;
+        // the position the drift of this step will give (same arithmetic as step())
+        const real xn = p_.x[i] + dt * (p_.vx[i] + hdt * p_.ax[i]);
+        const real yn = p_.y[i] + dt * (p_.vy[i] + hdt * p_.ay[i]);
+        const real zn = p_.z[i] + dt * (p_.vz[i] + hdt * p_.az[i]);
+        const double dx = xn - xref_[i], dy = yn - yref_[i], dz = zn - zref_[i];
+        d2max = std::max(d2max, dx * dx + dy * dy + dz * dz);
+    }
+    const double t0 = now();
+    max_disp_ = std::sqrt(comm_.max(d2max));
+    t_.reduce += now() - t0;
+    return max_disp_ > 0.5 * double(skin_used_);
+}
+
+void Simulation::refreshGhosts(unsigned groups) {
+    const double t0 = now();
+    dom_->refreshGhosts(p_, groups);
+    t_.halo += now() - t0;
+}
+
+void Simulation::rebuildNeighbors() {
+    refreshGhosts(kIndexGhostReads);
+    const double t0 = now();
+    cells_.index(p_);
     t_.grid += now() - t0;
 }
 
 void Simulation::computeDensitySummation() {
+    refreshGhosts(kDensityGhostReads);
     const double t0 = now();
     const FluidView V = view();
-    const CellGridView g = cells_.view();
+    const CellGridView g = cells_.indexView();
+    const real *xs = cells_.sortedX(), *ys = cells_.sortedY(), *zs = cells_.sortedZ();
     const long n = static_cast<long>(p_.n_owned);
     const real w0 = fp_.kernel.W(0);
 #pragma omp parallel for schedule(static)
@@ -107,24 +174,28 @@ void Simulation::computeDensitySummation() {
         const auto i = static_cast<std::uint32_t>(ii);
         if (p_.kind[i] != kFluid) continue;
         real rho = V.m[i] * w0;
-        forEachNeighbor(g, V.x, V.y, V.z, i, fp_.support2,
-                        [&](std::uint32_t j, const Vec3&, real r2) { rho += densityPair(fp_, V, j, r2); });
+        forEachNeighborAt(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, fp_.support2,
+                          [&](std::uint32_t j, const Vec3&, real r2) { rho += densityPair(fp_, V, j, r2); });
         p_.rho[i] = rho;
     }
+    dom_->markModified(kGroupDensity);
     t_.density += now() - t0;
 }
 
 void Simulation::computeWalls() {
-    const double t0 = now();
-    const std::size_t n = p_.size();
-    wvx_.resize(n); wvy_.resize(n); wvz_.resize(n);
+    double t0 = now();
     // fluid pressure from the EOS first: the walls read it
     const long no = static_cast<long>(p_.n_owned);
 #pragma omp parallel for schedule(static)
     for (long i = 0; i < no; ++i)
         if (p_.kind[i] == kFluid) p_.p[i] = fp_.eos[p_.material[i]].pressure(p_.rho[i]);
+    dom_->markModified(kGroupPressure);
+    t_.wall += now() - t0;
+    refreshGhosts(kWallGhostReads);
+    t0 = now();
     const FluidView V = view();
-    const CellGridView g = cells_.view();
+    const CellGridView g = cells_.indexView();
+    const real *xs = cells_.sortedX(), *ys = cells_.sortedY(), *zs = cells_.sortedZ();
     const real dx = cfg_.sph.dx;
     const real wall_volume = cfg_.domain.dim == 2 ? dx * dx : dx * dx * dx;
 #pragma omp parallel for schedule(static)
@@ -132,22 +203,25 @@ void Simulation::computeWalls() {
         const auto i = static_cast<std::uint32_t>(ii);
         if (p_.kind[i] != kBoundary) continue;
         WallAccum acc;
-        forEachNeighbor(g, V.x, V.y, V.z, i, fp_.support2,
-                        [&](std::uint32_t j, const Vec3& xij, real r2) { wallPair(fp_, V, j, xij, r2, acc); });
+        forEachNeighborAt(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, fp_.support2,
+                          [&](std::uint32_t j, const Vec3& xij, real r2) { wallPair(fp_, V, j, xij, r2, acc); });
         const WallState s = wallFinish(fp_, acc, Vec3{p_.vx[i], p_.vy[i], p_.vz[i]}, Vec3{0, 0, 0}, p_.material[i]);
         p_.p[i] = s.p;
         p_.rho[i] = s.rho;
         // wall particles keep their lattice volume dx^dim (Adami et al. 2012): m_w = rho_w V_w
         p_.m[i] = s.rho * wall_volume;
-        wvx_[i] = s.v_noslip.x; wvy_[i] = s.v_noslip.y; wvz_[i] = s.v_noslip.z;
+        p_.wvx[i] = s.v_noslip.x; p_.wvy[i] = s.v_noslip.y; p_.wvz[i] = s.v_noslip.z;
     }
+    dom_->markModified(kGroupPressure | kGroupDensity | kGroupMass | kGroupWallVelocity);
     t_.wall += now() - t0;
 }
 
 void Simulation::computeForces() {
+    refreshGhosts(kForceGhostReads);
     const double t0 = now();
     const FluidView V = view();
-    const CellGridView g = cells_.view();
+    const CellGridView g = cells_.indexView();
+    const real *xs = cells_.sortedX(), *ys = cells_.sortedY(), *zs = cells_.sortedZ();
     const long n = static_cast<long>(p_.n_owned);
 #pragma omp parallel for schedule(static)
     for (long ii = 0; ii < n; ++ii) {
@@ -158,8 +232,8 @@ void Simulation::computeForces() {
             continue;
         }
         FluidAccum acc;
-        forEachNeighbor(g, V.x, V.y, V.z, i, fp_.support2,
-                        [&](std::uint32_t j, const Vec3& xij, real r2) { fluidPair(fp_, V, i, j, xij, r2, acc); });
+        forEachNeighborAt(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, fp_.support2,
+                          [&](std::uint32_t j, const Vec3& xij, real r2) { fluidPair(fp_, V, i, j, xij, r2, acc); });
         p_.ax[i] = acc.a.x + fp_.g.x;
         p_.ay[i] = acc.a.y + fp_.g.y;
         p_.az[i] = cfg_.domain.dim == 3 ? acc.a.z + fp_.g.z : 0;
@@ -219,6 +293,7 @@ void Simulation::check(const char* where) {
                             std::isfinite(p_.az[i]) && std::isfinite(p_.p[i]);
         if (!finite) { bad_nan = std::min(bad_nan, i); continue; }
         for (int d = 0; d < dim; ++d) {
+            if (cfg_.domain.periodic[static_cast<std::size_t>(d)]) continue; // wrapped at migration
             const real xd = d == 0 ? p_.x[i] : (d == 1 ? p_.y[i] : p_.z[i]);
             if (xd < cfg_.domain.lower[d] || xd > cfg_.domain.upper[d]) bad_dom = std::min(bad_dom, i);
         }
@@ -252,9 +327,11 @@ void Simulation::check(const char* where) {
           << "); the sound speed may be too low for this flow (Mach > 0.1) or particles penetrate a wall";
         msg = o.str();
     }
-    t_.checks += now() - t0;
+    const double t1 = now();
+    t_.checks += t1 - t0;
     // every rank learns whether any failed; the failing ranks print
     const bool ok = comm_.allTrue(msg.empty());
+    t_.reduce += now() - t1;
     if (!ok) {
         if (!msg.empty()) msg = std::string(where) + ": " + msg;
         fail(msg);
@@ -292,14 +369,23 @@ void Simulation::fail(const std::string& msg) {
 }
 
 void Simulation::step() {
+    const double step_t0 = now();
+    const double comm_t0 = dom_->stats().time + t_.reduce;
+    const double bytes0 = dom_->stats().bytes_sent, rbytes0 = dom_->stats().bytes_refresh;
     const double dt = st_.dt;
     const real hdt = real(0.5) * dt;
-    const long n = static_cast<long>(p_.n_owned);
     const bool continuity = cfg_.sph.density == DensityMethod::Continuity;
+    // migrate and rebuild the ghosts when a particle may leave the skin during this step
+    if (needsRedistribute(dt)) {
+        redistribute();
+        // a step longer than half the skin (not seen with CFL-limited steps): widen the halo
+        if (needsRedistribute(dt)) redistributeWith(real(2.5) * static_cast<real>(max_disp_));
+    }
+    const long n = static_cast<long>(p_.n_owned);
     backup_ = p_;
     st_backup_ = st_;
     const double t0 = now();
-    vhx_.resize(p_.size()); vhy_.resize(p_.size()); vhz_.resize(p_.size()); rhoh_.resize(p_.size());
+    vhx_.resize(p_.n_owned); vhy_.resize(p_.n_owned); vhz_.resize(p_.n_owned); rhoh_.resize(p_.n_owned);
 #pragma omp parallel for schedule(static)
     for (long i = 0; i < n; ++i) {
         if (p_.kind[i] != kFluid) {
@@ -320,20 +406,11 @@ void Simulation::step() {
         p_.vz[i] = vhz_[i] + hdt * p_.az[i];
         if (continuity) p_.rho[i] = rhoh_[i] + hdt * p_.drho[i];
     }
+    dom_->markModified(kGroupPosition | kGroupVelocity | (continuity ? kGroupDensity : 0u));
     t_.integrate += now() - t0;
     check("after the drift");
 
     rebuildNeighbors();
-    // the rebuild reordered the particles: reorder the half-step scratch the same way
-    {
-        const auto& perm = cells_.lastPermutation();
-        auto apply = [&](std::vector<real>& a) {
-            std::vector<real> tmp(perm.size());
-            for (std::size_t k = 0; k < perm.size(); ++k) tmp[k] = a[perm[k]];
-            a.swap(tmp);
-        };
-        apply(vhx_); apply(vhy_); apply(vhz_); apply(rhoh_);
-    }
     if (!continuity) computeDensitySummation();
     computeWalls();
     computeForces();
@@ -348,15 +425,22 @@ void Simulation::step() {
         if (continuity) p_.rho[i] = rhoh_[i] + hdt * p_.drho[i];
         p_.p[i] = fp_.eos[p_.material[i]].pressure(p_.rho[i]);
     }
+    dom_->markModified(kGroupVelocity | kGroupPressure | (continuity ? kGroupDensity : 0u));
     t_.integrate += now() - t1;
     st_.time += dt;
     st_.step += 1;
     ++steps_this_run_;
-    particle_steps_ += static_cast<double>(comm_.sum(static_cast<std::int64_t>(p_.n_owned)));
+    {
+        const double r0 = now();
+        particle_steps_ += static_cast<double>(comm_.sum(static_cast<std::int64_t>(p_.n_owned)));
+        t_.reduce += now() - r0;
+    }
     check("after the step");
 
     std::string lim;
+    const double r0 = now();
     const double dt_new = computeTimeStep(lim);
+    t_.reduce += now() - r0;
     if (st_.dt_first <= 0) st_.dt_first = dt_new;
     if (dt_new < cfg_.checks.min_dt_ratio * st_.dt_first) {
         std::ostringstream o;
@@ -366,6 +450,26 @@ void Simulation::step() {
     }
     st_.dt = dt_new;
     limiter_ = lim;
+    step_time_ += now() - step_t0;
+    step_comm_ += dom_->stats().time + t_.reduce - comm_t0;
+    step_bytes_ += dom_->stats().bytes_sent - bytes0;
+    step_rbytes_ += dom_->stats().bytes_refresh - rbytes0;
+}
+
+ParallelSummary Simulation::parallelSummary() const {
+    ParallelSummary s;
+    s.ranks = comm_.size();
+    s.balance = dom_->imbalance(p_);
+    const double steps = static_cast<double>(std::max<long>(1, steps_this_run_));
+    const double tsum = comm_.sum(step_time_);
+    s.comm_share = tsum > 0 ? comm_.sum(step_comm_) / tsum : 0;
+    s.bytes_per_step = comm_.sum(step_bytes_) / steps / s.ranks;
+    s.refresh_bytes_per_step = comm_.sum(step_rbytes_) / steps / s.ranks;
+    s.ghosts_per_rank = static_cast<double>(comm_.sum(static_cast<std::int64_t>(p_.n_ghost))) / s.ranks;
+    s.redistributions = redistributions_;
+    s.rebalances = dom_->stats().rebalances;
+    s.step_seconds = comm_.max(step_time_) / steps;
+    return s;
 }
 
 void Simulation::advance(double t_target) {
@@ -399,9 +503,13 @@ void Simulation::progress(bool force) {
     const double rate = elapsed > 0 ? particle_steps_ / elapsed : 0;
     const double sim_rate = elapsed > 0 ? (st_.time - run_start_time_) / elapsed : 0;
     const double eta = sim_rate > 0 ? (cfg_.time.end - st_.time) / sim_rate : -1;
+    // load balance from the last redistribution; communication share of this rank's step time
+    const double share = step_time_ > 0 ? step_comm_ / step_time_ : 0;
     if (comm_.isRoot())
-        std::printf("step %8ld  t %.5e s  dt %.3e s (%s)  %.3e particle-steps/s  elapsed %s  left %s\n", st_.step,
-                    st_.time, st_.dt, limiter_.c_str(), rate, fmtDuration(elapsed).c_str(), fmtDuration(eta).c_str());
+        std::printf("step %8ld  t %.5e s  dt %.3e s (%s)  %.3e particle-steps/s  balance %.2f  comm %.0f%%  "
+                    "elapsed %s  left %s\n",
+                    st_.step, st_.time, st_.dt, limiter_.c_str(), rate, balance_, 100 * share,
+                    fmtDuration(elapsed).c_str(), fmtDuration(eta).c_str());
     std::fflush(stdout);
 }
 
@@ -420,10 +528,11 @@ int Simulation::run() {
         writeOutput();
         st_.next_output = interval > 0 ? interval : end;
     }
+    const long long n_total = static_cast<long long>(comm_.sum(static_cast<std::int64_t>(p_.n_owned)));
     if (comm_.isRoot())
-        std::printf("amalgam: %lld particles, dim %d, h = %g m, first dt %.3e s (%s)\n",
-                    static_cast<long long>(comm_.sum(static_cast<std::int64_t>(p_.n_owned))), cfg_.domain.dim,
-                    double(fp_.kernel.h), st_.dt, limiter_.c_str());
+        std::printf("amalgam: %lld particles on %d rank%s, dim %d, h = %g m, first dt %.3e s (%s)\n", n_total,
+                    comm_.size(), comm_.size() > 1 ? "s" : "", cfg_.domain.dim, double(fp_.kernel.h), st_.dt,
+                    limiter_.c_str());
     int code = kExitOk;
     try {
         while (st_.time < end - eps) {
@@ -478,6 +587,7 @@ int Simulation::run() {
     if (st_.outputs.empty() || st_.outputs.back().step != st_.step) writeOutput();
     writeCheckpoint();
     progress(true);
+    const ParallelSummary ps = parallelSummary();
     if (comm_.isRoot()) {
         const double el = now() - wall_start_;
         std::printf("amalgam: done: %ld steps, t = %.6g s, wall %.2f s, %.3e particle-steps/s\n", st_.step, st_.time,
@@ -485,6 +595,12 @@ int Simulation::run() {
         std::printf("amalgam: time split [s]: grid %.2f  density %.2f  walls %.2f  forces %.2f  integrate %.2f  "
                     "checks %.2f  output %.2f\n",
                     t_.grid, t_.density, t_.wall, t_.forces, t_.integrate, t_.checks, t_.output);
+        std::printf("amalgam: parallel: %d ranks  step %.4e s  balance %.3f  comm %.1f%%  sent %.4e bytes/step/rank "
+                    "(refresh %.4e)  ghosts %.0f/rank  redistributions %ld  rebalances %ld  "
+                    "[s: domain %.2f  halo %.2f  reduce %.2f]\n",
+                    ps.ranks, ps.step_seconds, ps.balance, 100 * ps.comm_share, ps.bytes_per_step,
+                    ps.refresh_bytes_per_step, ps.ghosts_per_rank, ps.redistributions, ps.rebalances, t_.domain,
+                    t_.halo, t_.reduce);
     }
     return code;
 }

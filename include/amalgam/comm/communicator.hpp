@@ -18,6 +18,10 @@ public:
     //! Wraps MPI_COMM_WORLD (MPI must already be initialised).
     Communicator();
     ~Communicator();
+    //! Collective: the ranks that pass the same `color` form a new communicator (ordered by
+    //! their rank here). `split(rank())` gives every rank a communicator of its own (size 1),
+    //! e.g. for a serial reference run inside an MPI test.
+    std::unique_ptr<Communicator> split(int color) const;
     Communicator(const Communicator&) = delete;
     Communicator& operator=(const Communicator&) = delete;
 
@@ -43,6 +47,7 @@ public:
     Impl* impl() const { return impl_.get(); }
 
 private:
+    explicit Communicator(std::unique_ptr<Impl> impl);
     int rank_{0}, size_{1};
     std::unique_ptr<Impl> impl_;
 };

@@ -7,6 +7,18 @@
 //! fixed global origin, so every rank sees the same cells and the same in-cell order
 //! (particles in a cell are ordered by global id): a particle's neighbour sum is taken in an
 //! order that does not depend on how the domain is split.
+//!
+//! A view may cover only a window of the global grid (`ox, oy, oz` is the global index of its
+//! cell (0,0,0), `gnx, gny, gnz` the global size): a particle's cell is computed in global
+//! coordinates (clamped to the global grid) and then shifted, so a windowed view puts every
+//! particle in the same global cell as a view of the whole grid would.
+//!
+//! Two kinds of view:
+//!  - direct (`slot == nullptr`): sorted position k is particle slot k (owned and ghost
+//!    ranges sorted separately, see CellList::build);
+//!  - indexed (`slot != nullptr`): the position arrays passed to the loop are sorted copies,
+//!    and sorted entry k is particle slot `slot[k]` (owned and ghost particles sorted together
+//!    by (cell, id), see CellList::index). The loop hands the particle slot to the callback.
 #pragma once
 
 #include <amalgam/core/types.hpp>
@@ -16,18 +28,30 @@
 namespace amalgam {
 
 struct CellGridView {
-    Vec3 origin{};       //!< lower corner of cell (0,0,0)
+    Vec3 origin{};       //!< lower corner of global cell (0,0,0)
     real inv_cell{1};    //!< 1 / cell size (cell size >= kernel support)
     int dim{2};
-    int nx{1}, ny{1}, nz{1};
-    const std::uint32_t* cell_start{nullptr}; //!< first sorted slot of each cell
+    int nx{1}, ny{1}, nz{1};    //!< cells in this view
+    int ox{0}, oy{0}, oz{0};    //!< global index of this view's cell (0,0,0)
+    int gnx{0}, gny{0}, gnz{0}; //!< global grid size (0: same as nx, ny, nz)
+    const std::uint32_t* cell_start{nullptr}; //!< first sorted entry of each cell
     const std::uint32_t* cell_end{nullptr};   //!< one past the last
+    const std::uint32_t* slot{nullptr};       //!< indexed view: particle slot of sorted entry k
 
     AMALGAM_HD_INLINE int clampi(int v, int lo, int hi) const { return v < lo ? lo : (v > hi ? hi : v); }
+    //! Global cell coordinates (clamped to the global grid).
+    AMALGAM_HD_INLINE void globalCoords(real px, real py, real pz, int& cx, int& cy, int& cz) const {
+        const int GX = gnx > 0 ? gnx : nx, GY = gny > 0 ? gny : ny, GZ = gnz > 0 ? gnz : nz;
+        cx = clampi(static_cast<int>(std::floor((px - origin.x) * inv_cell)), 0, GX - 1);
+        cy = clampi(static_cast<int>(std::floor((py - origin.y) * inv_cell)), 0, GY - 1);
+        cz = dim == 3 ? clampi(static_cast<int>(std::floor((pz - origin.z) * inv_cell)), 0, GZ - 1) : 0;
+    }
+    //! Cell coordinates in this view.
     AMALGAM_HD_INLINE void cellCoords(real px, real py, real pz, int& cx, int& cy, int& cz) const {
-        cx = clampi(static_cast<int>(std::floor((px - origin.x) * inv_cell)), 0, nx - 1);
-        cy = clampi(static_cast<int>(std::floor((py - origin.y) * inv_cell)), 0, ny - 1);
-        cz = dim == 3 ? clampi(static_cast<int>(std::floor((pz - origin.z) * inv_cell)), 0, nz - 1) : 0;
+        globalCoords(px, py, pz, cx, cy, cz);
+        cx = clampi(cx - ox, 0, nx - 1);
+        cy = clampi(cy - oy, 0, ny - 1);
+        cz = dim == 3 ? clampi(cz - oz, 0, nz - 1) : 0;
     }
     AMALGAM_HD_INLINE std::uint32_t cellIndex(int cx, int cy, int cz) const {
         return static_cast<std::uint32_t>(cx + nx * (cy + ny * cz));
@@ -39,31 +63,42 @@ struct CellGridView {
     }
 };
 
-//! Calls f(j, xij, r2) for every particle j != i with |x_i - x_j|^2 < support2, visiting
-//! neighbour cells in a fixed order (z, y, x from low to high) and, within a cell, in sorted
-//! order. `x, y, z` are the sorted position arrays.
+//! Calls f(j, xij, r2) for every particle slot j != `self` with |xi - x_j|^2 < support2,
+//! where xi = (xi, yi, zi). Neighbour cells are visited in a fixed order (z, y, x from low to
+//! high) and, within a cell, in sorted order. `x, y, z` are the sorted position arrays (the
+//! particle arrays for a direct view, the sorted copies for an indexed view).
 template <class F>
-AMALGAM_HD_INLINE void forEachNeighbor(const CellGridView& g, const real* x, const real* y,
-                                       const real* z, std::uint32_t i, real support2, F&& f) {
-    const real xi = x[i], yi = y[i], zi = z[i];
+AMALGAM_HD_INLINE void forEachNeighborAt(const CellGridView& g, const real* x, const real* y, const real* z,
+                                         real xi, real yi, real zi, std::uint32_t self, real support2,
+                                         F&& f) {
     int cx, cy, cz;
     g.cellCoords(xi, yi, zi, cx, cy, cz);
     const int z0 = g.dim == 3 ? (cz > 0 ? cz - 1 : 0) : 0;
     const int z1 = g.dim == 3 ? (cz < g.nz - 1 ? cz + 1 : cz) : 0;
     const int y0 = cy > 0 ? cy - 1 : 0, y1 = cy < g.ny - 1 ? cy + 1 : cy;
     const int x0 = cx > 0 ? cx - 1 : 0, x1 = cx < g.nx - 1 ? cx + 1 : cx;
+    const std::uint32_t* slot = g.slot;
     for (int kz = z0; kz <= z1; ++kz)
         for (int ky = y0; ky <= y1; ++ky) {
             // cells x0..x1 of one row are contiguous in sorted order
             const std::uint32_t begin = g.cell_start[g.cellIndex(x0, ky, kz)];
             const std::uint32_t end = g.cell_end[g.cellIndex(x1, ky, kz)];
-            for (std::uint32_t j = begin; j < end; ++j) {
-                if (j == i) continue;
-                const Vec3 xij{xi - x[j], yi - y[j], zi - z[j]};
+            for (std::uint32_t k = begin; k < end; ++k) {
+                const Vec3 xij{xi - x[k], yi - y[k], zi - z[k]};
                 const real r2 = norm2(xij);
-                if (r2 < support2) f(j, xij, r2);
+                if (r2 < support2) {
+                    const std::uint32_t j = slot ? slot[k] : k;
+                    if (j != self) f(j, xij, r2);
+                }
             }
         }
+}
+
+//! Direct views only: the neighbours of slot i, whose position is read from x, y, z.
+template <class F>
+AMALGAM_HD_INLINE void forEachNeighbor(const CellGridView& g, const real* x, const real* y,
+                                       const real* z, std::uint32_t i, real support2, F&& f) {
+    forEachNeighborAt(g, x, y, z, x[i], y[i], z[i], i, support2, f);
 }
 
 } // namespace amalgam

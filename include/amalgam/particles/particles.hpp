@@ -31,8 +31,11 @@ enum FieldGroup : unsigned {
     kGroupVelocity = 1u << 1,  //!< vx, vy, vz
     kGroupDensity = 1u << 2,   //!< rho
     kGroupPressure = 1u << 3,  //!< p
-    kGroupStatic = 1u << 4,    //!< m, kind, material, id (constant between rebuilds)
+    kGroupStatic = 1u << 4,    //!< kind, material, id (constant between ghost rebuilds)
     kGroupAccel = 1u << 5,     //!< ax, ay, az, drho (owned only; never refreshed)
+    kGroupMass = 1u << 6,      //!< m (wall particles' mass follows their density every step)
+    kGroupWallVelocity = 1u << 7, //!< wvx, wvy, wvz: wall no-slip velocity (set by the wall stage)
+    kGroupAll = ~0u,
 };
 
 struct RealFieldInfo {
@@ -63,6 +66,7 @@ public:
     std::vector<real> drho;       //!< density rate [kg/m^3/s]
     std::vector<real> p;          //!< pressure [Pa]
     std::vector<real> m;          //!< mass [kg]
+    std::vector<real> wvx, wvy, wvz; //!< wall particles: no-slip velocity extrapolated from the fluid [m/s]
     std::vector<std::int64_t> id; //!< global stable id
     std::vector<std::int32_t> kind;     //!< ParticleKind
     std::vector<std::int32_t> material; //!< material index
@@ -83,7 +87,10 @@ public:
             {"rho", "kg/m^3", "density", kGroupDensity, &rho},
             {"drho", "kg/m^3/s", "density rate of change", kGroupAccel, &drho},
             {"p", "Pa", "pressure (positive in compression)", kGroupPressure, &p},
-            {"m", "kg", "mass", kGroupStatic, &m},
+            {"m", "kg", "mass", kGroupMass, &m},
+            {"wvx", "m/s", "wall no-slip velocity x (wall particles)", kGroupWallVelocity, &wvx},
+            {"wvy", "m/s", "wall no-slip velocity y (wall particles)", kGroupWallVelocity, &wvy},
+            {"wvz", "m/s", "wall no-slip velocity z (wall particles)", kGroupWallVelocity, &wvz},
         };
     }
     std::vector<IntFieldInfo> intFields() {
@@ -109,6 +116,7 @@ public:
         std::vector<real> tmp(perm.size());
         for (auto& f : realFields()) {
             auto& d = *f.data;
+            if (d.size() < perm.size()) continue; // a field that is not allocated
             for (std::size_t k = 0; k < perm.size(); ++k) tmp[k] = d[perm[k]];
             std::copy(tmp.begin(), tmp.end(), d.begin());
         }
@@ -116,10 +124,12 @@ public:
         for (auto& f : intFields()) {
             if (f.data32) {
                 auto& d = *f.data32;
+                if (d.size() < perm.size()) continue;
                 for (std::size_t k = 0; k < perm.size(); ++k) t64[k] = d[perm[k]];
                 for (std::size_t k = 0; k < perm.size(); ++k) d[k] = static_cast<std::int32_t>(t64[k]);
             } else {
                 auto& d = *f.data64;
+                if (d.size() < perm.size()) continue;
                 for (std::size_t k = 0; k < perm.size(); ++k) t64[k] = d[perm[k]];
                 std::copy(t64.begin(), t64.end(), d.begin());
             }

@@ -4,10 +4,21 @@
 //! output, checkpoints, progress line.
 //!
 //! The step is a list of stages (model.md, Algorithm 2). Each stage names the ghost field
-//! groups its neighbour sums read (FieldGroup); the communicator refreshes exactly those.
+//! groups its neighbour sums read (FieldGroup, the k*GhostReads constants below); before the
+//! stage the step asks the DomainComm to refresh exactly those, and it sends the ones that
+//! changed since their last refresh. Code that writes a field group of owned particles marks
+//! it modified (DomainComm::markModified).
+//!
+//! Parallel layout: at the start of a step, when some particle may move more than half the
+//! neighbour skin away from where it was at the last ghost rebuild during this step, the
+//! particles are migrated to their owners (rebalancing the boxes when the load drifts), the
+//! owned ones sorted by cell, and the ghosts rebuilt. Every step then refreshes the ghosts'
+//! positions and indexes owned + ghost particles together in (cell, global id) order, so
+//! results are bitwise identical at any rank count.
 #pragma once
 
 #include <amalgam/comm/communicator.hpp>
+#include <amalgam/comm/domain.hpp>
 #include <amalgam/deck/config.hpp>
 #include <amalgam/fluid/interact.hpp>
 #include <amalgam/neighbor/cell_list.hpp>
@@ -32,6 +43,34 @@ enum ExitCode : int { kExitOk = 0, kExitFailure = 1, kExitBadInput = 2, kExitUns
 
 struct StepTimings {
     double grid{0}, density{0}, wall{0}, forces{0}, integrate{0}, checks{0}, output{0};
+    double domain{0};  //!< migration, rebalancing, owned sort, ghost rebuild
+    double halo{0};    //!< ghost refreshes
+    double reduce{0};  //!< global reductions of the checks and the time step
+};
+
+//! Ghost field groups each stage's neighbour sums read (refreshed before the stage).
+//! The neighbour index reads ghost positions; kind/material/id (kGroupStatic) only change at
+//! a ghost rebuild, which copies every field.
+constexpr unsigned kIndexGhostReads = kGroupPosition;
+//! Summation density: sum_j m_j W_ij (wall masses change every step).
+constexpr unsigned kDensityGhostReads = kGroupPosition | kGroupMass;
+//! Adami walls: fluid neighbours' p, rho, v (and kind, to skip walls).
+constexpr unsigned kWallGhostReads = kGroupPosition | kGroupDensity | kGroupPressure | kGroupVelocity | kGroupStatic;
+//! Fluid forces: every fluid field, plus the wall no-slip velocity of wall neighbours.
+constexpr unsigned kForceGhostReads = kGroupPosition | kGroupVelocity | kGroupDensity | kGroupPressure |
+                                      kGroupMass | kGroupStatic | kGroupWallVelocity;
+
+//! Parallel figures of a run so far (collective to compute).
+struct ParallelSummary {
+    int ranks{1};
+    double balance{1};          //!< max/mean owned particles per rank now
+    double comm_share{0};       //!< time in DomainComm and reductions / step time, mean over ranks
+    double bytes_per_step{0};   //!< bytes sent per step per rank (mean over ranks)
+    double refresh_bytes_per_step{0}; //!< of which by ghost refreshes
+    double ghosts_per_rank{0};  //!< mean ghosts per rank now
+    long redistributions{0};    //!< migrations + ghost rebuilds (rank 0)
+    long rebalances{0};
+    double step_seconds{0};     //!< wall time per step (max over ranks, excluding output)
 };
 
 class Simulation {
@@ -61,8 +100,19 @@ public:
     const StepTimings& timings() const { return t_; }
     const std::string& dtLimiter() const { return limiter_; }
     const FluidParams& fluidParams() const { return fp_; }
+    DomainComm& domain() { return *dom_; }
+    const CellList& cells() const { return cells_; }
+    //! Neighbour skin [m]: ghosts reach kernel support + skin; redistribute when a particle may
+    //! move more than skin / 2 since the last ghost rebuild.
+    real skin() const { return skin_; }
+    long redistributions() const { return redistributions_; }
+    //! Collective.
+    ParallelSummary parallelSummary() const;
 
     //! Stages, exposed for tests and the GPU backend's comparisons.
+    //! Migration (+ rebalancing), owned sort, ghost rebuild.
+    void redistribute();
+    //! Refresh ghost positions, then index owned + ghost particles by (cell, id).
     void rebuildNeighbors();
     void computeDensitySummation();
     void computeWalls();
@@ -78,6 +128,11 @@ private:
     FluidView view() const;
     void evaluate();  //!< rebuild + density/walls/forces at the current state
     void check(const char* where);
+    //! True (on every rank) when some particle may end this step's drift more than skin/2
+    //! from its position at the last ghost rebuild.
+    bool needsRedistribute(double dt);
+    void redistributeWith(real skin);
+    void refreshGhosts(unsigned groups);
     void fail(const std::string& msg);
     void progress(bool force);
 
@@ -89,9 +144,15 @@ private:
     RunState st_backup_;
     CellList cells_;
     FluidParams fp_;
+    std::unique_ptr<DomainComm> dom_;
     std::unique_ptr<ParticleWriter> writer_;
-    std::vector<real> wvx_, wvy_, wvz_;       //!< wall no-slip velocities (scratch)
     std::vector<real> vhx_, vhy_, vhz_, rhoh_; //!< half-step velocity and density (scratch)
+    std::vector<real> xref_, yref_, zref_;     //!< owned positions at the last ghost rebuild
+    real skin_{0}, skin_used_{0};
+    double max_disp_{0};
+    double step_time_{0}, step_comm_{0}, step_bytes_{0}, step_rbytes_{0};
+    long redistributions_{0};
+    double balance_{1};
     StepTimings t_;
     std::string limiter_;
     double wall_start_{0}, last_progress_{0}, last_checkpoint_wall_{0}, run_start_time_{0};
