@@ -1,0 +1,195 @@
+// SPDX-License-Identifier: BSD-3-Clause
+//! \file solid_stages.hpp
+//! \brief The elastoplastic solid's stages of the leapfrog step (model.md §2, Algorithm 2),
+//! host loops plus the per-particle / per-pair host-device functions they call.
+//!
+//! The step (kick-drift-kick with a predictor, as for the continuity density; notes/
+//! arch-solid-solver.md):
+//!  1. predict (owned solids, after the drift): s_half = s + dt/2 ds, return-mapped at
+//!     p(rho_half); s* = s_half + dt/2 ds, return-mapped at p* = p(rho*); the solid's pressure
+//!     p* (Tait, clamped at the cone apex when tension cracking is on) and its artificial
+//!     stress R* = R(-p* I + s*, rho*) are stored. Writes kGroupStress and kGroupPressure.
+//!  2. forces (every owned particle, one neighbour pass; reads kSolidForceGhostReads): the
+//!     fluid pair terms (pressure, artificial viscosity, laminar viscosity, continuity) plus
+//!     the stress part (s_i/rho_i^2 + s_j/rho_j^2 + f^n (R_i + R_j)) for pairs with a solid,
+//!     and for solids the velocity gradient L_i, from which ds_i = s_dot(s*, p*, L_i) and the
+//!     plastic multiplier. Fixed solids get ds and drho but no acceleration.
+//!  3. correct (owned solids, after the second velocity kick): s = s_half + dt/2 ds_new,
+//!     p = p(rho_new), return mapping; eps_p += lambda_dot dt / sqrt3 + return-map increments;
+//!     yielded = 1 when the flow rule or a return mapping was active during the step.
+//! An evaluation without a step (initialize) calls predict with dt = 0 (s* = s).
+//!
+//! A fluid-only deck never constructs these stages' fields: Particles::solid_enabled stays
+//! false, nothing is allocated and no ghost refresh names kGroupStress.
+#pragma once
+
+#include <amalgam/deck/config.hpp>
+#include <amalgam/fluid/interact.hpp>
+#include <amalgam/neighbor/cell_grid.hpp>
+#include <amalgam/particles/particles.hpp>
+#include <amalgam/solid/constitutive.hpp>
+#include <amalgam/solid/interact.hpp>
+#include <amalgam/solid/params.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace amalgam {
+
+//! Ghost groups the fused force pass reads beyond the fluid force pass: s and R.
+constexpr unsigned kSolidExtraGhostReads = kGroupStress;
+
+//! Particle kinds that move with the velocity (kick, drift).
+AMALGAM_HD_INLINE bool movesKind(std::int32_t k) { return k == kFluid || k == kSolid; }
+//! Particle kinds whose density is integrated / whose pressure comes from their own EOS.
+AMALGAM_HD_INLINE bool hasOwnDensity(std::int32_t k) { return k == kFluid || k == kSolid || k == kFixedSolid; }
+
+//! Per-run constants of the solid stages (plain data: copy it to the device as is).
+struct SolidStageParams {
+    int dim{2};
+    int n_materials{0};
+    bool any_solid{false};
+    bool is_solid[kMaxMaterials]{};
+    solid::SolidParams mat[kMaxMaterials];
+    solid::SolidPairParams pair; //!< artificial stress epsilon, n, W(dx)
+};
+
+//! Host: SolidParams of a deck's material (degrees -> radians, cone `auto`: 2D plane strain
+//! (Bui et al. 2008), 3D compression cone), derived constants filled in.
+solid::SolidParams solidParamsOf(const SolidMaterialConfig& sc, int dim);
+//! Host: true when some material of the deck has a `solid` section.
+bool configHasSolids(const Config& cfg);
+//! Host: the largest signal speed of the deck's materials, max(c0, c_P) with
+//! c_P = sqrt((K + 4G/3)/rho0) for solids (validation.md 6.1); the acoustic time step uses it.
+double maxSignalSpeed(const Config& cfg);
+//! Host: the stage constants of a deck (kernel gives W(dx) of the artificial stress factor).
+SolidStageParams makeSolidStageParams(const Config& cfg, const Kernel& kernel);
+
+//! Raw pointers to the solid fields (host or device memory).
+struct SolidView {
+    solid::SymField s, ds, R;
+    real* eps_p;
+    std::int32_t* yielded;
+};
+//! Host: the view of a particle store with solid_enabled (its fields allocated).
+SolidView solidView(Particles& p);
+
+// ------------------------------------------------------------------ per particle (HD)
+
+//! Pressure of a solid: Tait p(rho), and with tension cracking on the cone apex as a floor,
+//! p >= -gamma_dp / (3 alpha) (= 0 without cohesion): eq. (9)-(10) applied to the pressure.
+AMALGAM_HD_INLINE real solidPressure(const solid::SolidParams& prm, const TaitEos& eos, real rho) {
+    real p = eos.pressure(rho);
+    if (prm.tension_cracking) solid::applyTensionCracking(p, prm);
+    return p;
+}
+
+//! Stage 1 for one solid particle. In: s, ds of the start of the step, rho_half, rho_pred,
+//! hdt = dt/2 (0 for an evaluation without a step). Out: s_half, s_pred (both return-mapped),
+//! p_pred, R_pred; returns the equivalent plastic strain increment of the half-step mapping
+//! (added to eps_p) and sets *yielded when that mapping was active.
+AMALGAM_HD_INLINE real solidPredictParticle(const solid::SolidParams& prm, const TaitEos& eos, real as_eps,
+                                            int dim, const SymTensor3& s, const SymTensor3& ds, real rho_half,
+                                            real rho_pred, real hdt, SymTensor3& s_half, SymTensor3& s_pred,
+                                            real& p_pred, SymTensor3& R_pred, bool* yielded) {
+    const solid::ReturnMapResult h =
+        solid::returnMap(solid::symAxpy(s, hdt, ds), solidPressure(prm, eos, rho_half), prm);
+    s_half = h.s;
+    const real pp = solidPressure(prm, eos, rho_pred);
+    const solid::ReturnMapResult q = solid::returnMap(solid::symAxpy(s_half, hdt, ds), pp, prm);
+    s_pred = q.s;
+    p_pred = q.p;
+    R_pred = as_eps > 0 ? solid::artificialStressOf(q.s, q.p, rho_pred, as_eps, dim) : SymTensor3{};
+    if (yielded) *yielded = h.yielded;
+    return h.dep;
+}
+
+//! Stage 3 for one solid particle: s = s_half + hdt ds_new, p = p(rho_new), return mapping.
+//! Returns the plastic strain increment of the step's second half (flow rule over dt with
+//! the end-of-step multiplier, plus the mapping); *yielded is set when either was active.
+AMALGAM_HD_INLINE real solidCorrectParticle(const solid::SolidParams& prm, const TaitEos& eos,
+                                            const SymTensor3& s_half, const SymTensor3& ds_new, real lambda_dot,
+                                            real rho_new, real hdt, real dt, SymTensor3& s_out, real& p_out,
+                                            bool* yielded) {
+    const solid::ReturnMapResult r =
+        solid::returnMap(solid::symAxpy(s_half, hdt, ds_new), solidPressure(prm, eos, rho_new), prm);
+    s_out = r.s;
+    p_out = r.p;
+    if (yielded) *yielded = r.yielded || lambda_dot > 0;
+    return solid::plasticStrainIncrementFlow(lambda_dot, dt) + r.dep;
+}
+
+//! Result of the fused force pass for one particle.
+struct SolidForceAccum {
+    FluidAccum f;   //!< acceleration (without gravity) and density rate
+    Mat3 L;         //!< velocity gradient (solids only)
+};
+
+//! Stage 2's neighbour sum for particle i of any kind that moves or carries stress (fluid,
+//! solid, fixed solid): fluidPair for every neighbour; stressPair when i or j is a solid;
+//! velocityGradientPair for a solid i.
+AMALGAM_HD_INLINE void solidForcePair(const FluidParams& F, const SolidStageParams& S, const FluidView& V,
+                                      const solid::SymField& s, const solid::SymField& R, std::uint32_t i,
+                                      bool solid_i, std::uint32_t j, const Vec3& xij, real r2, SolidForceAccum& acc) {
+    fluidPair(F, V, i, j, xij, r2, acc.f);
+    const bool solid_j = solid::isSolidKind(V.kind[j]);
+    if (!(solid_i || solid_j)) return;
+    const real r = std::sqrt(r2);
+    const Vec3 gw = F.kernel.gradW(xij, r);
+    solid::stressPair(S.pair, F.kernel, V, s, R, i, j, r, gw, acc.f.a);
+    if (solid_i) solid::velocityGradientPair(V, i, j, gw, acc.L);
+}
+
+/// The whole neighbour loop of stage 2 for one particle; returns the accumulators.
+AMALGAM_HD_INLINE SolidForceAccum solidForceSum(const FluidParams& F, const SolidStageParams& S, const FluidView& V,
+                                                const solid::SymField& s, const solid::SymField& R,
+                                                const CellGridView& g, const real* xs, const real* ys,
+                                                const real* zs, std::uint32_t i) {
+    SolidForceAccum acc;
+    const bool solid_i = solid::isSolidKind(V.kind[i]);
+    forEachNeighborAt(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, F.support2,
+                      [&](std::uint32_t j, const Vec3& xij, real r2) {
+                          solidForcePair(F, S, V, s, R, i, solid_i, j, xij, r2, acc);
+                      });
+    return acc;
+}
+
+// ------------------------------------------------------------------ host stages
+
+//! The CPU stages, with their per-step scratch (s_half and the multiplier live only between
+//! predict and correct of one step, so they need no migration).
+class SolidStages {
+public:
+    SolidStages() = default;
+    SolidStages(const Config& cfg, const Kernel& kernel);
+
+    bool enabled() const { return prm_.any_solid; }
+    const SolidStageParams& params() const { return prm_; }
+
+    //! Stage 1 over the owned solids. `rho_half` (owned slots) is the density after the first
+    //! half kick (nullptr: take rho, e.g. summation density or an evaluation without a step);
+    //! hdt = dt/2, 0 for an evaluation without a step. The caller marks kGroupStress |
+    //! kGroupPressure modified.
+    void predict(Particles& p, const FluidParams& F, const real* rho_half, real hdt);
+
+    //! Stage 2 over every owned particle (fluids too: they feel the solids' stress). Writes
+    //! a (with gravity; 0 for walls and fixed solids), drho (when `continuity`), ds and the
+    //! multiplier of solids. Ghosts must hold the kGroupStress and force groups.
+    void forces(Particles& p, const FluidParams& F, const CellGridView& g, const real* xs, const real* ys,
+                const real* zs, bool continuity);
+
+    //! Stage 3 over the owned solids, after the caller's second kick set rho (and v).
+    //! Writes s, p, eps_p, yielded. The caller marks kGroupStress | kGroupPressure modified.
+    void correct(Particles& p, const FluidParams& F, real hdt, real dt);
+
+    //! Multiplier lambda_dot of the last force pass (owned slots; scratch).
+    const std::vector<real>& lambdaDot() const { return lam_; }
+
+private:
+    SolidStageParams prm_;
+    std::vector<real> sh_[6]; //!< s_half of the current step
+    std::vector<real> lam_;   //!< lambda_dot of the last force pass
+    std::vector<std::int32_t> yh_; //!< half-step mapping was active
+};
+
+} // namespace amalgam

@@ -1,0 +1,187 @@
+// SPDX-License-Identifier: BSD-3-Clause
+#include <amalgam/solver/solid_stages.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace amalgam {
+
+solid::SolidParams solidParamsOf(const SolidMaterialConfig& sc, int dim) {
+    solid::SolidParams p;
+    p.E = sc.youngs_modulus;
+    p.nu = sc.poisson_ratio;
+    p.phi = solid::degToRad(sc.friction_angle);
+    p.psi = solid::degToRad(sc.dilatancy_angle);
+    p.cohesion = sc.cohesion;
+    if (sc.cone == "compression")
+        p.cone = solid::DPCone::Compression3D;
+    else if (sc.cone == "plane_strain")
+        p.cone = solid::DPCone::PlaneStrainBui2008;
+    else if (sc.cone == "extension")
+        p.cone = solid::DPCone::Extension3D;
+    else
+        p.cone = dim == 2 ? solid::DPCone::PlaneStrainBui2008 : solid::DPCone::Compression3D;
+    p.plasticity = sc.plasticity;
+    p.tension_cracking = sc.tension_cracking;
+    p.stress_scaling = sc.stress_scaling;
+    solid::updateDerived(p);
+    return p;
+}
+
+bool configHasSolids(const Config& cfg) {
+    return std::any_of(cfg.materials.begin(), cfg.materials.end(),
+                       [](const MaterialConfig& m) { return m.solid.enabled; });
+}
+
+double maxSignalSpeed(const Config& cfg) {
+    double c = 0;
+    for (const MaterialConfig& m : cfg.materials) {
+        c = std::max(c, double(m.sound_speed));
+        if (m.solid.enabled) {
+            const solid::SolidParams prm = solidParamsOf(m.solid, cfg.domain.dim);
+            c = std::max(c, double(solid::pWaveSpeed(prm, m.rest_density)));
+        }
+    }
+    return c;
+}
+
+SolidStageParams makeSolidStageParams(const Config& cfg, const Kernel& kernel) {
+    SolidStageParams s;
+    s.dim = cfg.domain.dim;
+    if (cfg.materials.size() > static_cast<std::size_t>(kMaxMaterials))
+        throw std::runtime_error("at most " + std::to_string(kMaxMaterials) + " materials are supported");
+    s.n_materials = static_cast<int>(cfg.materials.size());
+    for (int m = 0; m < s.n_materials; ++m) {
+        const MaterialConfig& mc = cfg.materials[static_cast<std::size_t>(m)];
+        s.is_solid[m] = mc.solid.enabled;
+        if (mc.solid.enabled) {
+            s.mat[m] = solidParamsOf(mc.solid, s.dim);
+            s.any_solid = true;
+        }
+    }
+    s.pair.as_eps = cfg.sph.as_epsilon;
+    s.pair.as_n = cfg.sph.as_n;
+    s.pair.w_dx = kernel.W(cfg.sph.dx);
+    return s;
+}
+
+SolidView solidView(Particles& p) {
+    using solid::SymField;
+    return SolidView{SymField{{p.sxx.data(), p.sxy.data(), p.sxz.data(), p.syy.data(), p.syz.data(), p.szz.data()}},
+                     SymField{{p.dsxx.data(), p.dsxy.data(), p.dsxz.data(), p.dsyy.data(), p.dsyz.data(), p.dszz.data()}},
+                     SymField{{p.rxx.data(), p.rxy.data(), p.rxz.data(), p.ryy.data(), p.ryz.data(), p.rzz.data()}},
+                     p.eps_p.data(), p.yielded.data()};
+}
+
+namespace {
+
+FluidView fluidView(const Particles& p) {
+    return FluidView{p.x.data(),  p.y.data(),   p.z.data(), p.vx.data(),       p.vy.data(),
+                     p.vz.data(), p.rho.data(), p.p.data(), p.m.data(),        p.kind.data(),
+                     p.material.data(), p.wvx.data(), p.wvy.data(), p.wvz.data()};
+}
+
+void requireAllocated(const Particles& p) {
+    if (!p.solid_enabled || p.sxx.size() < p.size() || p.eps_p.size() < p.n_owned)
+        throw std::logic_error("solid stages: the particle store has no solid fields (solid_enabled not set)");
+}
+
+} // namespace
+
+SolidStages::SolidStages(const Config& cfg, const Kernel& kernel) : prm_(makeSolidStageParams(cfg, kernel)) {}
+
+void SolidStages::predict(Particles& p, const FluidParams& F, const real* rho_half, real hdt) {
+    requireAllocated(p);
+    const long n = static_cast<long>(p.n_owned);
+    for (auto& v : sh_) v.resize(p.n_owned);
+    yh_.resize(p.n_owned);
+    const SolidView S = solidView(p);
+    const SolidStageParams& P = prm_;
+#pragma omp parallel for schedule(static)
+    for (long ii = 0; ii < n; ++ii) {
+        const auto i = static_cast<std::uint32_t>(ii);
+        yh_[i] = 0;
+        if (!solid::isSolidKind(p.kind[i])) continue;
+        const int m = p.material[i];
+        SymTensor3 s_half, s_pred, R;
+        real p_pred = 0;
+        bool y = false;
+        const real rh = rho_half ? rho_half[i] : p.rho[i];
+        const real dep = solidPredictParticle(P.mat[m], F.eos[m], P.pair.as_eps, P.dim, S.s.get(i), S.ds.get(i), rh,
+                                              p.rho[i], hdt, s_half, s_pred, p_pred, R, &y);
+        sh_[0][i] = s_half.xx; sh_[1][i] = s_half.xy; sh_[2][i] = s_half.xz;
+        sh_[3][i] = s_half.yy; sh_[4][i] = s_half.yz; sh_[5][i] = s_half.zz;
+        S.s.set(i, s_pred);
+        S.R.set(i, R);
+        p.p[i] = p_pred;
+        if (hdt > 0) {
+            S.eps_p[i] += dep;
+            yh_[i] = y ? 1 : 0;
+        }
+    }
+}
+
+void SolidStages::forces(Particles& p, const FluidParams& F, const CellGridView& g, const real* xs, const real* ys,
+                         const real* zs, bool continuity) {
+    requireAllocated(p);
+    const long n = static_cast<long>(p.n_owned);
+    lam_.assign(p.n_owned, 0);
+    const FluidView V = fluidView(p);
+    const SolidView S = solidView(p);
+    const SolidStageParams& P = prm_;
+    const bool dim3 = P.dim == 3;
+#pragma omp parallel for schedule(dynamic, 256)
+    for (long ii = 0; ii < n; ++ii) {
+        const auto i = static_cast<std::uint32_t>(ii);
+        const std::int32_t k = p.kind[i];
+        if (!hasOwnDensity(k)) {
+            p.ax[i] = p.ay[i] = p.az[i] = 0;
+            p.drho[i] = 0;
+            continue;
+        }
+        const SolidForceAccum acc = solidForceSum(F, P, V, S.s, S.R, g, xs, ys, zs, i);
+        if (movesKind(k)) {
+            p.ax[i] = acc.f.a.x + F.g.x;
+            p.ay[i] = acc.f.a.y + F.g.y;
+            p.az[i] = dim3 ? acc.f.a.z + F.g.z : 0;
+        } else {
+            p.ax[i] = p.ay[i] = p.az[i] = 0;
+        }
+        p.drho[i] = continuity ? acc.f.drho : 0;
+        if (solid::isSolidKind(k)) {
+            const int m = p.material[i];
+            real lam = 0;
+            const SymTensor3 ds = solid::deviatoricStressRate(S.s.get(i), p.p[i], acc.L, P.mat[m], &lam);
+            S.ds.set(i, ds);
+            lam_[i] = lam;
+        }
+    }
+}
+
+void SolidStages::correct(Particles& p, const FluidParams& F, real hdt, real dt) {
+    requireAllocated(p);
+    const long n = static_cast<long>(p.n_owned);
+    if (sh_[0].size() < p.n_owned || lam_.size() < p.n_owned)
+        throw std::logic_error("solid stages: correct() without predict() and forces() of this step");
+    const SolidView S = solidView(p);
+    const SolidStageParams& P = prm_;
+#pragma omp parallel for schedule(static)
+    for (long ii = 0; ii < n; ++ii) {
+        const auto i = static_cast<std::uint32_t>(ii);
+        if (!solid::isSolidKind(p.kind[i])) continue;
+        const int m = p.material[i];
+        const SymTensor3 s_half{sh_[0][i], sh_[1][i], sh_[2][i], sh_[3][i], sh_[4][i], sh_[5][i]};
+        SymTensor3 s;
+        real pr = 0;
+        bool y = false;
+        const real dep = solidCorrectParticle(P.mat[m], F.eos[m], s_half, S.ds.get(i), lam_[i], p.rho[i], hdt, dt, s,
+                                              pr, &y);
+        S.s.set(i, s);
+        p.p[i] = pr;
+        S.eps_p[i] += dep;
+        S.yielded[i] = (y || yh_[i]) ? 1 : 0;
+    }
+}
+
+} // namespace amalgam

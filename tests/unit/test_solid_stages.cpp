@@ -1,0 +1,321 @@
+// Solid stages of the leapfrog step (src/solver/solid_stages.cpp) on small particle sets:
+// analytic stress rates, return mapping after a step, the elastic-perfectly-plastic path and
+// plastic strain, pressure floor of tension cracking, deck -> parameter mapping.
+#include <amalgam/deck/deck.hpp>
+#include <amalgam/neighbor/cell_list.hpp>
+#include <amalgam/solver/solid_stages.hpp>
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+using namespace amalgam;
+
+namespace {
+
+std::string solidDeck(int dim, const std::string& solid_keys, double as_eps = 0.0) {
+    const std::string v2 = "[0.0, 0.0]", lo2 = "[-0.1, -0.1]", hi2 = "[0.2, 0.2]";
+    const std::string lo3 = "[-0.1, -0.1, -0.1]", hi3 = "[0.2, 0.2, 0.2]";
+    const bool d3 = dim == 3;
+    return "domain: {dim: " + std::to_string(dim) + ", lower: " + (d3 ? lo3 : lo2) + ", upper: " + (d3 ? hi3 : hi2) +
+           "}\n"
+           "materials:\n"
+           "  mat: {rest_density: 1000, solid: {" + solid_keys + "}}\n"
+           "bodies:\n"
+           "  - {name: b, kind: solid, material: mat, shape: {box: {lower: " + (d3 ? "[0.0, 0.0, 0.0]" : v2) +
+           ", upper: " + (d3 ? "[0.1, 0.1, 0.1]" : "[0.1, 0.1]") + "}}}\n"
+           "sph: {dx: 0.01, h_factor: 1.3, artificial_viscosity: {alpha: 0.0}, density_diffusion: {delta: 0.0},"
+           " artificial_stress: {epsilon: " + std::to_string(as_eps) + "}}\n"
+           "time: {end: 1.0}\n";
+}
+
+// A lattice block of solid particles [0, n dx)^dim at rest density, plus the fluid constants
+// and an index over it (no ghosts).
+struct Block {
+    Config cfg;
+    FluidParams F;
+    Particles p;
+    CellList cells;
+    SolidStages stages;
+    int dim, n;
+    double dx;
+    Block(int d, int n_, const std::string& solid_keys, double as_eps = 0.0)
+        : cfg(loadDeckFromString(solidDeck(d, solid_keys, as_eps), "block.yaml")), dim(d), n(n_), dx(0.01) {
+        const real h = cfg.sph.h_factor * cfg.sph.dx;
+        F.kernel = Kernel(cfg.sph.kernel, d, h);
+        F.support2 = F.kernel.support() * F.kernel.support();
+        F.eta2 = real(0.01) * h * h;
+        F.n_materials = 1;
+        F.eos[0] = TaitEos(cfg.materials[0].rest_density, cfg.materials[0].sound_speed, cfg.materials[0].gamma);
+        stages = SolidStages(cfg, F.kernel);
+        p.solid_enabled = true;
+        const int nz = d == 3 ? n : 1;
+        p.setOwned(static_cast<std::size_t>(n) * n * nz);
+        std::size_t k = 0;
+        const double vol = d == 3 ? dx * dx * dx : dx * dx;
+        for (int c = 0; c < nz; ++c)
+            for (int b = 0; b < n; ++b)
+                for (int a = 0; a < n; ++a, ++k) {
+                    p.x[k] = (a + 0.5) * dx;
+                    p.y[k] = (b + 0.5) * dx;
+                    p.z[k] = d == 3 ? (c + 0.5) * dx : 0.0;
+                    p.rho[k] = 1000;
+                    p.m[k] = 1000 * vol;
+                    p.id[k] = static_cast<std::int64_t>(k);
+                    p.kind[k] = kSolid;
+                    p.material[k] = 0;
+                }
+        cells.setGeometry(d, cfg.domain.lower, cfg.domain.upper, F.kernel.support(), F.kernel.support());
+        cells.index(p);
+    }
+    std::size_t center() const {
+        const int c = n / 2;
+        return static_cast<std::size_t>(c + n * (c + (dim == 3 ? n * c : 0)));
+    }
+    bool interior(std::size_t i) const {
+        const double s = F.kernel.support(), L = n * dx;
+        for (int a = 0; a < dim; ++a) {
+            const double xa = a == 0 ? p.x[i] : (a == 1 ? p.y[i] : p.z[i]);
+            if (xa < s || xa > L - s) return false;
+        }
+        return true;
+    }
+    void forces() {
+        const CellGridView g = cells.indexView();
+        stages.forces(p, F, g, cells.sortedX(), cells.sortedY(), cells.sortedZ(), true);
+    }
+    SymTensor3 s(std::size_t i) const { return SymTensor3{p.sxx[i], p.sxy[i], p.sxz[i], p.syy[i], p.syz[i], p.szz[i]}; }
+    SymTensor3 ds(std::size_t i) const {
+        return SymTensor3{p.dsxx[i], p.dsxy[i], p.dsxz[i], p.dsyy[i], p.dsyz[i], p.dszz[i]};
+    }
+    void setS(std::size_t i, const SymTensor3& t) {
+        p.sxx[i] = t.xx; p.sxy[i] = t.xy; p.sxz[i] = t.xz; p.syy[i] = t.yy; p.syz[i] = t.yz; p.szz[i] = t.zz;
+    }
+    //! First moment M_i = sum_j V_j (x_j - x_i) (x) gradW_ij (brute force), so L_i = A M_i for v = A x.
+    Mat3 moment(std::size_t i) const {
+        Mat3 M{};
+        for (std::size_t j = 0; j < p.n_owned; ++j) {
+            if (j == i) continue;
+            const Vec3 xij{p.x[i] - p.x[j], p.y[i] - p.y[j], p.z[i] - p.z[j]};
+            const real r = norm(xij);
+            if (!(r < F.kernel.support())) continue;
+            const Vec3 gw = F.kernel.gradW(xij, r);
+            const double vol = p.m[j] / p.rho[j];
+            for (int a = 0; a < 3; ++a)
+                for (int b = 0; b < 3; ++b) M(a, b) += vol * (-xij[a]) * gw[b];
+        }
+        return M;
+    }
+};
+
+Mat3 mul(const double A[3][3], const Mat3& M) {
+    Mat3 r{};
+    for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b)
+            for (int c = 0; c < 3; ++c) r(a, b) += A[a][c] * M(c, b);
+    return r;
+}
+
+} // namespace
+
+TEST_CASE("solid stages: deck material -> SolidParams (cone auto, degrees, switches)", "[solid][stages]") {
+    Config c2 = loadDeckFromString(solidDeck(2, "preset: dry_sand_30"), "d.yaml");
+    const solid::SolidParams p2 = solidParamsOf(c2.materials[0].solid, 2);
+    CHECK(p2.cone == solid::DPCone::PlaneStrainBui2008);
+    CHECK(p2.phi == Approx(solid::kPi / 6).epsilon(1e-12));
+    const double t = std::tan(solid::kPi / 6);
+    CHECK(p2.alpha == Approx(t / std::sqrt(9 + 12 * t * t)).epsilon(1e-12));
+    CHECK(p2.plasticity);
+    CHECK(p2.tension_cracking);
+    CHECK(p2.stress_scaling);
+    Config c3 = loadDeckFromString(solidDeck(3, "preset: dry_sand_30, tension_cracking: false"), "d.yaml");
+    const solid::SolidParams p3 = solidParamsOf(c3.materials[0].solid, 3);
+    CHECK(p3.cone == solid::DPCone::Compression3D);
+    CHECK(p3.alpha == Approx(2 * 0.5 / (std::sqrt(3.0) * 2.5)).epsilon(1e-12));
+    CHECK_FALSE(p3.tension_cracking);
+    CHECK(configHasSolids(c3));
+    // the acoustic time step uses the P-wave speed: sqrt((K + 4G/3)/rho0) > c0 = sqrt(K/rho0)
+    const double E = 3.537e5, nu = 0.3, K = E / (3 * (1 - 2 * nu)), G = E / (2 * (1 + nu));
+    CHECK(maxSignalSpeed(c3) == Approx(std::sqrt((K + 4 * G / 3) / 1000)).epsilon(1e-12));
+    CHECK(c3.materials[0].sound_speed == Approx(std::sqrt(K / 1000)).epsilon(1e-6));
+}
+
+TEST_CASE("solid stages: pressure is Tait, floored at the cone apex with tension cracking", "[solid][stages]") {
+    Config c = loadDeckFromString(solidDeck(3, "preset: wet_sand"), "d.yaml");
+    solid::SolidParams prm = solidParamsOf(c.materials[0].solid, 3);
+    const TaitEos eos(1000, c.materials[0].sound_speed, 7);
+    const double apex = -prm.gamma_dp / (3 * prm.alpha);
+    CHECK(apex < 0);
+    // compression: plain Tait
+    CHECK(solidPressure(prm, eos, 1001) == Approx(eos.pressure(1001)).epsilon(1e-14));
+    // mild tension within the cohesion: Tait; strong tension: the apex
+    const double rho_apex = eos.density(apex);
+    CHECK(solidPressure(prm, eos, 0.5 * (rho_apex + 1000)) == Approx(eos.pressure(0.5 * (rho_apex + 1000))));
+    CHECK(solidPressure(prm, eos, rho_apex - 1) == Approx(apex).epsilon(1e-12));
+    // dry sand: no tension at all
+    solid::SolidParams dry = solidParamsOf(loadDeckFromString(solidDeck(3, "preset: dry_sand_20"), "d.yaml").materials[0].solid, 3);
+    CHECK(solidPressure(dry, eos, 999) == 0.0);
+    dry.tension_cracking = false;
+    CHECK(solidPressure(dry, eos, 999) == Approx(eos.pressure(999)));
+}
+
+TEST_CASE("solid stages: uniform straining of a block gives the Hooke stress rate 2G dev(eps_dot)", "[solid][stages]") {
+    for (int dim : {2, 3}) {
+        Block B(dim, dim == 3 ? 11 : 21, "preset: elastic_jelly");
+        // uniaxial compression along x, plus shear and a rotation: v = A x
+        double A[3][3] = {{-2.0, 0.6, 0.0}, {-0.2, 0.0, 0.0}, {0.0, 0.0, 0.0}};
+        if (dim == 3) { A[0][2] = 0.3; A[2][1] = -0.5; A[2][2] = 0.4; }
+        for (std::size_t k = 0; k < B.p.n_owned; ++k) {
+            B.p.vx[k] = A[0][0] * B.p.x[k] + A[0][1] * B.p.y[k] + A[0][2] * B.p.z[k];
+            B.p.vy[k] = A[1][0] * B.p.x[k] + A[1][1] * B.p.y[k] + A[1][2] * B.p.z[k];
+            B.p.vz[k] = A[2][0] * B.p.x[k] + A[2][1] * B.p.y[k] + A[2][2] * B.p.z[k];
+        }
+        B.stages.predict(B.p, B.F, nullptr, 0);
+        B.forces();
+        const solid::SolidParams& prm = B.stages.params().mat[0];
+        std::size_t checked = 0;
+        for (std::size_t i = 0; i < B.p.n_owned; ++i) {
+            if (!B.interior(i)) continue;
+            ++checked;
+            // exact: L_i = A M_i on the lattice; with s = 0 the rate is 2G dev(sym(L))
+            const Mat3 L = mul(A, B.moment(i));
+            const SymTensor3 expect = solid::symScale(2 * prm.G, solid::deviator(solid::symPart(L)));
+            Mat3 Aid{};
+            for (int a = 0; a < 3; ++a)
+                for (int b = 0; b < 3; ++b) Aid(a, b) = A[a][b];
+            const SymTensor3 ideal = solid::symScale(2 * prm.G, solid::deviator(solid::symPart(Aid)));
+            const SymTensor3 got = B.ds(i);
+            const double scale = solid::symNorm(ideal);
+            INFO("dim " << dim << " particle " << i);
+            CHECK(solid::symNorm(solid::symSub(got, expect)) < 1e-10 * scale);
+            // and M = I to within the lattice's kernel error (Wendland C2 at h = 1.3 dx:
+            // M = 0.974 I in 2D, 0.979 I in 3D)
+            CHECK(solid::symNorm(solid::symSub(got, ideal)) < 0.03 * scale);
+            // a uniform (zero) stress state gives no stress force; pressure 0 at rest density:
+            // the acceleration is zero in the interior
+            CHECK(std::abs(B.p.ax[i]) < 1e-9);
+            CHECK(std::abs(B.p.ay[i]) < 1e-9);
+            // continuity: drho = -rho div v M-weighted
+            double divL = 0;
+            for (int a = 0; a < 3; ++a) divL += L(a, a);
+            CHECK(B.p.drho[i] == Approx(-1000 * divL).epsilon(1e-9));
+        }
+        CHECK(checked > 0);
+    }
+}
+
+TEST_CASE("solid stages: a rigid rotation rotates a uniform stress by the Jaumann rate", "[solid][stages]") {
+    Block B(3, 11, "preset: elastic_jelly");
+    const double w = 3.0; // v = w e_z x r
+    const SymTensor3 s0{400, 150, -60, -100, 80, -300};
+    for (std::size_t k = 0; k < B.p.n_owned; ++k) {
+        B.p.vx[k] = -w * B.p.y[k];
+        B.p.vy[k] = w * B.p.x[k];
+        B.setS(k, s0);
+    }
+    B.stages.predict(B.p, B.F, nullptr, 0);
+    B.forces();
+    // exact: L = A M on the lattice (A the rotation's gradient), s_dot = 2G dev(sym L) + Omega s - s Omega
+    const double A[3][3] = {{0, -w, 0}, {w, 0, 0}, {0, 0, 0}};
+    const std::size_t i = B.center();
+    const Mat3 L = mul(A, B.moment(i));
+    const solid::SolidParams& prm = B.stages.params().mat[0];
+    const SymTensor3 expect = solid::symAdd(solid::symScale(2 * prm.G, solid::deviator(solid::symPart(L))),
+                                            solid::jaumannTerm(solid::skewPart(L), s0));
+    const SymTensor3 got = B.ds(i);
+    CHECK(solid::symNorm(solid::symSub(got, expect)) < 1e-10 * solid::symNorm(expect));
+    // the spin part is the rigid rotation's to within the lattice error
+    Mat3 W{};
+    W(0, 1) = -w; W(1, 0) = w;
+    const SymTensor3 jaumann = solid::jaumannTerm(W, s0);
+    const SymTensor3 spin_part = solid::jaumannTerm(solid::skewPart(L), s0);
+    CHECK(solid::symNorm(solid::symSub(spin_part, jaumann)) < 0.03 * solid::symNorm(jaumann)); // M = 0.979 I
+    // |s| is unchanged by the spin part: s : (Omega s - s Omega) = 0
+    CHECK(std::abs(solid::ddot(s0, spin_part)) < 1e-12 * solid::symNorm(s0) * solid::symNorm(jaumann));
+}
+
+TEST_CASE("solid stages: after a step every sand particle lies on or inside the cone", "[solid][stages]") {
+    for (int dim : {2, 3}) {
+        for (const char* preset : {"dry_sand_30", "wet_sand"}) {
+            Block B(dim, dim == 3 ? 8 : 16, std::string("preset: ") + preset);
+            std::mt19937 rng(42);
+            std::uniform_real_distribution<double> u(-1, 1);
+            const std::size_t n = B.p.n_owned;
+            for (std::size_t k = 0; k < n; ++k) {
+                B.p.vx[k] = 0.5 * u(rng);
+                B.p.vy[k] = 0.5 * u(rng);
+                B.p.vz[k] = dim == 3 ? 0.5 * u(rng) : 0.0;
+                B.p.rho[k] = 1000 * (1 + 0.003 * u(rng)); // some in tension, some compressed
+                SymTensor3 s{2e3 * u(rng), 2e3 * u(rng), dim == 3 ? 2e3 * u(rng) : 0.0, 2e3 * u(rng),
+                             dim == 3 ? 2e3 * u(rng) : 0.0, 0};
+                s.zz = -(s.xx + s.yy);
+                B.setS(k, s);
+            }
+            std::vector<real> rho_half(B.p.rho.begin(), B.p.rho.end());
+            const double dt = 1e-4;
+            B.stages.predict(B.p, B.F, rho_half.data(), dt / 2); // states start outside: mapped
+            B.forces();
+            B.stages.correct(B.p, B.F, dt / 2, dt);
+            const solid::SolidParams& prm = B.stages.params().mat[0];
+            std::size_t yielded = 0;
+            for (std::size_t k = 0; k < n; ++k) {
+                const SymTensor3 s = B.s(k);
+                const double pk = B.p.p[k];
+                const double f = solid::yieldFunction(s, pk, prm);
+                const double tol = 1e-10 * (solid::symNorm(s) + std::abs(pk) + prm.gamma_dp);
+                INFO(preset << " dim " << dim << " particle " << k << " f = " << f);
+                CHECK(f <= tol);
+                // p never below the apex
+                CHECK(pk >= -prm.gamma_dp / (3 * prm.alpha) * (1 + 1e-12) - 1e-12);
+                CHECK(std::abs(s.trace()) <= 1e-9 * (1 + solid::symNorm(s)));
+                yielded += B.p.yielded[k] ? 1 : 0;
+                CHECK(B.p.eps_p[k] >= 0);
+            }
+            CHECK(yielded > n / 2); // random states of 2 kPa are mostly outside these cones
+        }
+    }
+}
+
+TEST_CASE("solid stages: pure shear past yield follows the elastic-perfectly-plastic path", "[solid][stages]") {
+    // phi = 0: a von Mises cylinder of radius gamma_dp = 2 c / sqrt3 (compression cone, phi = 0);
+    // pure shear v = (a y, a x): e_dot_xy = a (measured on the lattice), Omega = 0.
+    Block B(2, 13, "preset: plastic_jelly, friction_angle: 0, cohesion: 1000");
+    const double a = 2.0;
+    for (std::size_t k = 0; k < B.p.n_owned; ++k) {
+        B.p.vx[k] = a * B.p.y[k];
+        B.p.vy[k] = a * B.p.x[k];
+    }
+    const solid::SolidParams& prm = B.stages.params().mat[0];
+    REQUIRE(prm.alpha == 0.0);
+    const std::size_t i = B.center();
+    const double dt = 2e-5;
+    // the lattice's strain rate at i
+    double A[3][3] = {{0, a, 0}, {a, 0, 0}, {0, 0, 0}};
+    const SymTensor3 edot = solid::deviator(solid::symPart(mul(A, B.moment(i))));
+    const double ry = prm.gamma_dp; // yield: sqrt(J2) = gamma_dp
+    const double rate_q = 2 * prm.G * std::sqrt(0.5 * edot.ddot_self()); // d sqrt(J2)/dt while elastic
+    const double t_y = ry / rate_q;
+    const int steps = static_cast<int>(std::ceil(3 * t_y / dt));
+    std::vector<real> rho(B.p.rho.begin(), B.p.rho.end());
+    for (int n = 0; n < steps; ++n) {
+        B.stages.predict(B.p, B.F, rho.data(), dt / 2);
+        B.forces();
+        B.stages.correct(B.p, B.F, dt / 2, dt);
+        const double t = (n + 1) * dt;
+        const double q = solid::sqrtJ2(B.s(i));
+        const double q_exact = std::min(rate_q * t, ry);
+        INFO("step " << n);
+        // the predictor-corrector reaches the surface within a step of the exact path
+        REQUIRE(q <= ry * (1 + 1e-12));
+        REQUIRE(std::abs(q - q_exact) <= 1.0001 * rate_q * dt);
+    }
+    CHECK(solid::sqrtJ2(B.s(i)) == Approx(ry).epsilon(1e-12)); // on the surface at the end
+    // plastic strain: sqrt(2/3) |e_p|, e_p = e_dot (t - t_y) once yielding
+    const double T = steps * dt;
+    const double ep_exact = std::sqrt(2.0 / 3.0) * std::sqrt(edot.ddot_self()) * (T - t_y);
+    CHECK(B.p.eps_p[i] == Approx(ep_exact).epsilon(3 * dt / (T - t_y)));
+    CHECK(B.p.yielded[i] == 1);
+}
