@@ -104,6 +104,7 @@ if(AMALGAM_ENABLE_CUDA)
   target_link_libraries(amalgam_core PUBLIC CUDA::cudart)
   target_compile_options(amalgam_core PRIVATE
     $<$<COMPILE_LANGUAGE:CUDA>:--expt-relaxed-constexpr --Werror cross-execution-space-call -Xcompiler=-Wall>)
+  include(${CMAKE_SOURCE_DIR}/cuda/cuda.cmake)
 endif()
 target_compile_options(amalgam_core PRIVATE $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra>)
 

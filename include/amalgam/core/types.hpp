@@ -25,7 +25,7 @@ using pid_t64 = std::int64_t;
 
 struct Vec3 {
     real x{0}, y{0}, z{0};
-    AMALGAM_HD_INLINE Vec3() = default;
+    Vec3() = default; // implicitly host+device (an annotation here is ignored by nvcc, warning 20012)
     AMALGAM_HD_INLINE constexpr Vec3(real a, real b, real c) : x(a), y(b), z(c) {}
     AMALGAM_HD_INLINE real& operator[](int i) { return i == 0 ? x : (i == 1 ? y : z); }
     AMALGAM_HD_INLINE real operator[](int i) const { return i == 0 ? x : (i == 1 ? y : z); }

@@ -1,0 +1,948 @@
+// SPDX-License-Identifier: BSD-3-Clause
+//! \file cuda_fluid_stepper.cu
+//! \brief CudaFluidStepper: device arrays, the neighbour rebuild (keys, CUB radix sort by
+//! (cell, id), cell ranges, reorder, cell tasks), the integrator, the checks and reductions,
+//! stage timing and the CUDA graph of one step. The neighbour sums are in neighbor_kernels.cuh.
+#include "cuda_util.cuh"
+#include "neighbor_kernels.hpp"
+
+#include <amalgam/gpu/cuda_fluid.hpp>
+#include <amalgam/gpu/time_step.hpp>
+#include <amalgam/neighbor/cell_list.hpp>
+
+#include <cub/device/device_radix_sort.cuh>
+#include <cub/device/device_scan.cuh>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+namespace amalgam::gpu {
+
+bool cudaDeviceAvailable(std::string* why) {
+    int count = 0;
+    const cudaError_t e = cudaGetDeviceCount(&count);
+    if (e != cudaSuccess) {
+        if (why) *why = std::string("no CUDA device (") + cudaGetErrorName(e) + ": " + cudaGetErrorString(e) + ")";
+        (void)cudaGetLastError();
+        return false;
+    }
+    if (count == 0) {
+        if (why) *why = "no CUDA device";
+        return false;
+    }
+    return true;
+}
+
+std::string cudaDeviceDescription() {
+    if (!cudaDeviceAvailable()) return {};
+    int dev = 0;
+    if (cudaGetDevice(&dev) != cudaSuccess) return {};
+    cudaDeviceProp prop{};
+    if (cudaGetDeviceProperties(&prop, dev) != cudaSuccess) return {};
+    std::ostringstream o;
+    o.precision(3);
+    o << prop.name << " (sm_" << prop.major << prop.minor << ", " << prop.multiProcessorCount << " SMs, "
+      << double(prop.totalGlobalMem) / double(1u << 30) << " GiB)";
+    return o.str();
+}
+
+namespace detail {
+namespace {
+
+constexpr int kBlock = 256;
+
+//! Device result of one check: lowest failing slot per kind (0xffffffff: none), maxima as the
+//! bit patterns of non-negative doubles (they order like unsigned integers), ids of the slots.
+struct DeviceCheck {
+    unsigned int bad[3];
+    unsigned int pad;
+    unsigned long long vmax2, amax2;
+    long long id[3];
+    long long pad2;
+};
+
+// ---------------------------------------------------------------- rebuild kernels
+
+__global__ void keysKernel(const CellGridView g, std::uint32_t n, const real* x, const real* y, const real* z,
+                           const std::int64_t* id, int idbits, std::uint64_t* keys, std::uint32_t* vals) {
+    const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k >= n) return;
+    keys[k] = (static_cast<std::uint64_t>(g.cellOf(x[k], y[k], z[k])) << idbits) | static_cast<std::uint64_t>(id[k]);
+    vals[k] = k;
+}
+
+// start[c] = number of sorted slots in cells < c, for c in (cell(k-1), cell(k)], k >= 1.
+__global__ void cellStartInteriorKernel(std::uint32_t n, int idbits, const std::uint64_t* keys, std::uint32_t* start) {
+    const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k == 0 || k >= n) return;
+    const std::uint64_t c = keys[k] >> idbits;
+    const std::uint64_t pc = keys[k - 1] >> idbits;
+    for (std::uint64_t cc = pc + 1; cc <= c; ++cc) start[cc] = k;
+}
+
+// Cells before the first particle's start at 0; those after the last particle's at n.
+__global__ void cellStartEndsKernel(std::uint32_t n, std::uint32_t ncell, int idbits, const std::uint64_t* keys,
+                                    std::uint32_t* start) {
+    const std::uint32_t c = blockIdx.x * blockDim.x + threadIdx.x;
+    if (c > ncell) return;
+    const std::uint64_t first = keys[0] >> idbits, last = keys[n - 1] >> idbits;
+    if (c <= first) start[c] = 0;
+    else if (c > last) start[c] = n;
+}
+
+template <class T>
+__global__ void gatherKernel(std::uint32_t n, const std::uint32_t* __restrict__ perm, const T* __restrict__ src,
+                             T* __restrict__ dst) {
+    const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k < n) dst[k] = src[perm[k]];
+}
+
+__global__ void taskCountKernel(std::uint32_t ncell, const std::uint32_t* start, std::uint32_t* count) {
+    const std::uint32_t c = blockIdx.x * blockDim.x + threadIdx.x;
+    if (c < ncell) count[c] = (start[c + 1] - start[c] + 31u) / 32u;
+    else if (c == ncell) count[c] = 0;
+}
+
+__global__ void taskFillKernel(std::uint32_t ncell, const std::uint32_t* start, const std::uint32_t* offset,
+                               uint2* tasks) {
+    const std::uint32_t c = blockIdx.x * blockDim.x + threadIdx.x;
+    if (c >= ncell) return;
+    const std::uint32_t b = start[c], e = start[c + 1];
+    std::uint32_t t = offset[c];
+    for (std::uint32_t s = b; s < e; s += 32u) tasks[t++] = make_uint2(s, min(s + 32u, e));
+}
+
+// ---------------------------------------------------------------- per-particle kernels
+
+// Simulation::computeWalls, first loop: fluid pressure from the EOS.
+__global__ void eosKernel(const __grid_constant__ FluidParams P, std::uint32_t n, const std::int32_t* kind,
+                          const std::int32_t* material, const real* rho, real* p) {
+    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i < n && kind[i] == kFluid) p[i] = P.eos[material[i]].pressure(rho[i]);
+}
+
+struct IntegratorView {
+    real *x, *y, *z, *vx, *vy, *vz;
+    const real *ax, *ay, *az, *drho;
+    real *rho, *p;
+    const std::int32_t *kind, *material;
+    real *vhx, *vhy, *vhz, *rhoh;
+};
+
+// Simulation::step, first loop (kick, drift, prediction), with the CPU's types and rounding:
+// hdt = real(0.5 dt); x += dt * vh in double (dt is double), stored as real.
+__global__ void kickDriftKernel(std::uint32_t n, const double* dt_dev, double dt_val, bool continuity,
+                                const IntegratorView I) {
+    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i >= n) return;
+    const double dt = dt_dev ? *dt_dev : dt_val;
+    const real hdt = static_cast<real>(0.5 * dt);
+    if (I.kind[i] != kFluid) {
+        I.vhx[i] = I.vx[i];
+        I.vhy[i] = I.vy[i];
+        I.vhz[i] = I.vz[i];
+        I.rhoh[i] = I.rho[i];
+        return;
+    }
+    const real ax = I.ax[i], ay = I.ay[i], az = I.az[i];
+    const real vhx = addRn(I.vx[i], mulRn(hdt, ax));
+    const real vhy = addRn(I.vy[i], mulRn(hdt, ay));
+    const real vhz = addRn(I.vz[i], mulRn(hdt, az));
+    const real rhoh = continuity ? addRn(I.rho[i], mulRn(hdt, I.drho[i])) : I.rho[i];
+    I.vhx[i] = vhx;
+    I.vhy[i] = vhy;
+    I.vhz[i] = vhz;
+    I.rhoh[i] = rhoh;
+    I.x[i] = static_cast<real>(__dadd_rn(static_cast<double>(I.x[i]), __dmul_rn(dt, static_cast<double>(vhx))));
+    I.y[i] = static_cast<real>(__dadd_rn(static_cast<double>(I.y[i]), __dmul_rn(dt, static_cast<double>(vhy))));
+    I.z[i] = static_cast<real>(__dadd_rn(static_cast<double>(I.z[i]), __dmul_rn(dt, static_cast<double>(vhz))));
+    I.vx[i] = addRn(vhx, mulRn(hdt, ax));
+    I.vy[i] = addRn(vhy, mulRn(hdt, ay));
+    I.vz[i] = addRn(vhz, mulRn(hdt, az));
+    if (continuity) I.rho[i] = addRn(rhoh, mulRn(hdt, I.drho[i]));
+}
+
+// Simulation::step, last loop (final kick, pressure).
+__global__ void finalKickKernel(const __grid_constant__ FluidParams P, std::uint32_t n, const double* dt_dev,
+                                double dt_val, bool continuity, const IntegratorView I) {
+    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i >= n || I.kind[i] != kFluid) return;
+    const double dt = dt_dev ? *dt_dev : dt_val;
+    const real hdt = static_cast<real>(0.5 * dt);
+    I.vx[i] = addRn(I.vhx[i], mulRn(hdt, I.ax[i]));
+    I.vy[i] = addRn(I.vhy[i], mulRn(hdt, I.ay[i]));
+    I.vz[i] = addRn(I.vhz[i], mulRn(hdt, I.az[i]));
+    if (continuity) I.rho[i] = addRn(I.rhoh[i], mulRn(hdt, I.drho[i]));
+    I.p[i] = P.eos[I.material[i]].pressure(I.rho[i]);
+}
+
+// ---------------------------------------------------------------- checks and reductions
+
+struct CheckView {
+    const real *x, *y, *z, *vx, *vy, *vz, *rho, *ax, *ay, *az, *p;
+    const std::int32_t *kind, *material;
+    const std::int64_t* id;
+    Vec3 lower, upper;
+    real max_density_deviation;
+    int dim;
+};
+
+__global__ void checkResetKernel(DeviceCheck* c, int count) {
+    const int k = threadIdx.x;
+    if (k >= count) return;
+    for (int q = 0; q < 3; ++q) {
+        c[k].bad[q] = 0xffffffffu;
+        c[k].id[q] = -1;
+    }
+    c[k].vmax2 = 0;
+    c[k].amax2 = 0;
+}
+
+__device__ __forceinline__ bool finiteReal(real v) { return isfinite(v); }
+
+// Simulation::check (first offending slot of each kind) and the maxima of computeTimeStep.
+__global__ void checkKernel(const __grid_constant__ FluidParams P, std::uint32_t n, const CheckView C,
+                            DeviceCheck* out) {
+    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    unsigned int bad_nan = 0xffffffffu, bad_dom = 0xffffffffu, bad_rho = 0xffffffffu;
+    double v2 = 0, a2 = 0;
+    if (i < n) {
+        const bool finite = finiteReal(C.x[i]) && finiteReal(C.y[i]) && finiteReal(C.z[i]) && finiteReal(C.vx[i]) &&
+                            finiteReal(C.vy[i]) && finiteReal(C.vz[i]) && finiteReal(C.rho[i]) &&
+                            finiteReal(C.ax[i]) && finiteReal(C.ay[i]) && finiteReal(C.az[i]) && finiteReal(C.p[i]);
+        const bool fluid = C.kind[i] == kFluid;
+        if (!finite) {
+            bad_nan = i;
+        } else {
+            for (int d = 0; d < C.dim; ++d) {
+                const real xd = d == 0 ? C.x[i] : (d == 1 ? C.y[i] : C.z[i]);
+                if (xd < C.lower[d] || xd > C.upper[d]) bad_dom = i;
+            }
+            if (fluid) {
+                const real rho0 = P.eos[C.material[i]].rho0;
+                if (std::abs(C.rho[i] / rho0 - 1) > C.max_density_deviation) bad_rho = i;
+            }
+        }
+        if (fluid) {
+            const double vx = C.vx[i], vy = C.vy[i], vz = C.vz[i];
+            const double ax = C.ax[i], ay = C.ay[i], az = C.az[i];
+            v2 = __dadd_rn(__dadd_rn(__dmul_rn(vx, vx), __dmul_rn(vy, vy)), __dmul_rn(vz, vz));
+            a2 = __dadd_rn(__dadd_rn(__dmul_rn(ax, ax), __dmul_rn(ay, ay)), __dmul_rn(az, az));
+        }
+    }
+    unsigned long long v2b = static_cast<unsigned long long>(__double_as_longlong(v2));
+    unsigned long long a2b = static_cast<unsigned long long>(__double_as_longlong(a2));
+    for (int off = 16; off > 0; off >>= 1) {
+        bad_nan = min(bad_nan, __shfl_down_sync(0xffffffffu, bad_nan, off));
+        bad_dom = min(bad_dom, __shfl_down_sync(0xffffffffu, bad_dom, off));
+        bad_rho = min(bad_rho, __shfl_down_sync(0xffffffffu, bad_rho, off));
+        v2b = max(v2b, __shfl_down_sync(0xffffffffu, v2b, off));
+        a2b = max(a2b, __shfl_down_sync(0xffffffffu, a2b, off));
+    }
+    if ((threadIdx.x & 31u) == 0) {
+        if (bad_nan != 0xffffffffu) atomicMin(&out->bad[0], bad_nan);
+        if (bad_dom != 0xffffffffu) atomicMin(&out->bad[1], bad_dom);
+        if (bad_rho != 0xffffffffu) atomicMin(&out->bad[2], bad_rho);
+        if (v2b) atomicMax(&out->vmax2, v2b);
+        if (a2b) atomicMax(&out->amax2, a2b);
+    }
+}
+
+__global__ void checkFinishKernel(DeviceCheck* c, int count, std::uint32_t n, const std::int64_t* id) {
+    const int k = threadIdx.x;
+    if (k >= count) return;
+    for (int q = 0; q < 3; ++q)
+        if (c[k].bad[q] < n) c[k].id[q] = id[c[k].bad[q]];
+}
+
+// ---------------------------------------------------------------- diagnostics
+
+__global__ void statsKernel(const __grid_constant__ FluidParams P, const FluidView V, const CellGridView g,
+                            std::uint32_t n, unsigned long long* out) {
+    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    unsigned long long cand = 0, pairs = 0, fluid = 0;
+    if (i < n) {
+        // the row ranges forEachNeighbor scans
+        int cx, cy, cz;
+        g.cellCoords(V.x[i], V.y[i], V.z[i], cx, cy, cz);
+        const int z0 = g.dim == 3 ? (cz > 0 ? cz - 1 : 0) : 0;
+        const int z1 = g.dim == 3 ? (cz < g.nz - 1 ? cz + 1 : cz) : 0;
+        const int y0 = cy > 0 ? cy - 1 : 0, y1 = cy < g.ny - 1 ? cy + 1 : cy;
+        const int x0 = cx > 0 ? cx - 1 : 0, x1 = cx < g.nx - 1 ? cx + 1 : cx;
+        for (int kz = z0; kz <= z1; ++kz)
+            for (int ky = y0; ky <= y1; ++ky)
+                cand += g.cell_end[g.cellIndex(x1, ky, kz)] - g.cell_start[g.cellIndex(x0, ky, kz)];
+        forEachNeighbor(g, V.x, V.y, V.z, i, P.support2, [&](std::uint32_t, const Vec3&, real) { ++pairs; });
+        fluid = V.kind[i] == kFluid ? 1 : 0;
+    }
+    for (int off = 16; off > 0; off >>= 1) {
+        cand += __shfl_down_sync(0xffffffffu, cand, off);
+        pairs += __shfl_down_sync(0xffffffffu, pairs, off);
+        fluid += __shfl_down_sync(0xffffffffu, fluid, off);
+    }
+    if ((threadIdx.x & 31u) == 0) {
+        atomicAdd(&out[0], cand);
+        atomicAdd(&out[1], pairs);
+        atomicAdd(&out[2], fluid);
+    }
+}
+
+int bitWidth(std::uint64_t v) {
+    int b = 0;
+    while (v) {
+        ++b;
+        v >>= 1;
+    }
+    return b;
+}
+
+} // namespace
+} // namespace detail
+
+using namespace detail;
+
+// ==================================================================== Impl
+
+enum Stage : int { kKeys, kSort, kRanges, kReorder, kDensity, kEos, kWalls, kForces, kKick, kFinal, kChecks, kCopies };
+
+// Particles::coreRealFields() order
+enum RealField : int { fX, fY, fZ, fVX, fVY, fVZ, fAX, fAY, fAZ, fRHO, fDRHO, fP, fM, fWVX, fWVY, fWVZ, kRealFields };
+
+struct CudaFluidStepper::Impl {
+    Config cfg;
+    FluidParams fp;
+    StepperOptions opt;
+    NeighborKernels nk{};
+    cudaStream_t stream{nullptr};
+
+    std::size_t n{0}, cap{0};
+    bool continuity{true};
+    real wall_volume{0};
+    real w0{0};
+
+    // device storage (all pointers into `allocations`; swapped by the reorder)
+    std::vector<void*> allocations;
+    std::size_t allocated{0};
+    real* rf[kRealFields]{};
+    void* id{nullptr};       // int64
+    void* kind{nullptr};     // int32
+    void* material{nullptr}; // int32
+    real *vhx{nullptr}, *vhy{nullptr}, *vhz{nullptr}, *rhoh{nullptr};
+    real* tmp_real{nullptr};
+    void* keys[2]{};         // uint64; the alternate one doubles as the int64 gather buffer
+    void* vals[2]{};         // uint32; the alternate one doubles as the int32 gather buffer
+    int key_sel{0}, val_sel{0};
+    void* cub_temp{nullptr};
+    std::size_t cub_bytes{0};
+    std::uint32_t* cell_start{nullptr}; // ncell + 1
+    std::uint32_t* task_count{nullptr}; // ncell + 1
+    std::uint32_t* task_offset{nullptr}; // ncell + 1 (last = number of tasks)
+    uint2* tasks{nullptr};
+    std::size_t task_cap{0};
+    DeviceCheck* d_check{nullptr}; // [2]
+    double* d_dt{nullptr};
+    unsigned long long* d_stats{nullptr};
+
+    // grid
+    CellGridView grid{};
+    std::uint32_t ncell{0};
+    int idbits{1}, cellbits{1};
+    bool grid_valid{false};
+
+    // pinned host memory
+    void* stage_buf[2]{};
+    std::size_t stage_bytes{0};
+    cudaEvent_t stage_ev[2]{};
+    DeviceCheck* h_check{nullptr}; // [2]
+    double* h_dt{nullptr};
+
+    // timing
+    struct Mark {
+        int stage;
+        cudaEvent_t a, b;
+    };
+    std::vector<cudaEvent_t> events;
+    std::size_t event_next{0};
+    std::vector<Mark> marks;
+    StageTimes times;
+    bool capturing{false};
+
+    // graph
+    cudaGraphExec_t graph_exec{nullptr};
+    bool graph_warm{false};
+
+    Impl(const Config& c, const FluidParams& f, StepperOptions o) : cfg(c), fp(f), opt(o) {
+        nk = opt.fast_math ? neighborKernelsFast() : neighborKernelsPrecise();
+        if (opt.use_graph) opt.time_stages = false;
+        continuity = cfg.sph.density == DensityMethod::Continuity;
+        for (int d = 0; d < cfg.domain.dim; ++d)
+            if (cfg.domain.periodic[static_cast<std::size_t>(d)])
+                throw std::invalid_argument("CudaFluidStepper: periodic domains need ghost images, not on the GPU yet");
+        const real dx = cfg.sph.dx;
+        wall_volume = cfg.domain.dim == 2 ? dx * dx : dx * dx * dx;
+        w0 = fp.kernel.W(0);
+        // the same grid as Simulation's CellList
+        CellList cl;
+        cl.setGeometry(cfg.domain.dim, cfg.domain.lower, cfg.domain.upper, fp.kernel.support(), fp.kernel.support());
+        grid = cl.view();
+        if (cl.numCells() >= 0xffffffffull) throw std::runtime_error("CUDA stepper: too many cells for 32-bit ranges");
+        ncell = static_cast<std::uint32_t>(cl.numCells());
+        cellbits = std::max(1, bitWidth(ncell - 1));
+        AMALGAM_CUDA_CHECK(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking));
+        AMALGAM_CUDA_CHECK(cudaEventCreateWithFlags(&stage_ev[0], cudaEventDisableTiming));
+        AMALGAM_CUDA_CHECK(cudaEventCreateWithFlags(&stage_ev[1], cudaEventDisableTiming));
+        AMALGAM_CUDA_CHECK(cudaMallocHost(reinterpret_cast<void**>(&h_check), 2 * sizeof(DeviceCheck)));
+        AMALGAM_CUDA_CHECK(cudaMallocHost(reinterpret_cast<void**>(&h_dt), sizeof(double)));
+        // grid-sized and fixed-size device storage
+        cell_start = alloc<std::uint32_t>(std::size_t(ncell) + 1);
+        task_count = alloc<std::uint32_t>(std::size_t(ncell) + 1);
+        task_offset = alloc<std::uint32_t>(std::size_t(ncell) + 1);
+        d_check = alloc<DeviceCheck>(2);
+        d_dt = alloc<double>(1);
+        d_stats = alloc<unsigned long long>(3);
+        grid.cell_start = cell_start;
+        grid.cell_end = cell_start + 1;
+    }
+
+    ~Impl() {
+        if (graph_exec) cudaGraphExecDestroy(graph_exec);
+        if (stream) cudaStreamSynchronize(stream);
+        for (void* p : allocations) cudaFree(p);
+        for (void* p : stage_buf)
+            if (p) cudaFreeHost(p);
+        if (h_check) cudaFreeHost(h_check);
+        if (h_dt) cudaFreeHost(h_dt);
+        for (cudaEvent_t e : events) cudaEventDestroy(e);
+        for (cudaEvent_t e : stage_ev)
+            if (e) cudaEventDestroy(e);
+        if (stream) cudaStreamDestroy(stream);
+    }
+
+    template <class T>
+    T* alloc(std::size_t count) {
+        void* p = nullptr;
+        const std::size_t bytes = std::max<std::size_t>(count, 1) * sizeof(T);
+        AMALGAM_CUDA_CHECK(cudaMalloc(&p, bytes));
+        allocations.push_back(p);
+        allocated += bytes;
+        return static_cast<T*>(p);
+    }
+
+    void freeParticleStorage() {
+        // keep the grid-sized buffers (the first six allocations)
+        AMALGAM_CUDA_CHECK(cudaStreamSynchronize(stream));
+        for (std::size_t k = 6; k < allocations.size(); ++k) AMALGAM_CUDA_CHECK(cudaFree(allocations[k]));
+        allocations.resize(6);
+        allocated = (3 * (std::size_t(ncell) + 1)) * sizeof(std::uint32_t) + 2 * sizeof(DeviceCheck) + sizeof(double) +
+                    3 * sizeof(unsigned long long);
+    }
+
+    void allocate(std::size_t count) {
+        invalidateGraph();
+        if (cap > 0) freeParticleStorage();
+        cap = count;
+        for (int f = 0; f < kRealFields; ++f) rf[f] = alloc<real>(cap);
+        id = alloc<std::int64_t>(cap);
+        kind = alloc<std::int32_t>(cap);
+        material = alloc<std::int32_t>(cap);
+        vhx = alloc<real>(cap);
+        vhy = alloc<real>(cap);
+        vhz = alloc<real>(cap);
+        rhoh = alloc<real>(cap);
+        tmp_real = alloc<real>(cap);
+        keys[0] = alloc<std::uint64_t>(cap);
+        keys[1] = alloc<std::uint64_t>(cap);
+        vals[0] = alloc<std::uint32_t>(cap);
+        vals[1] = alloc<std::uint32_t>(cap);
+        // at most one partial task per non-empty cell, plus the full ones
+        task_cap = (cap + 31) / 32 + std::min<std::size_t>(cap, ncell);
+        tasks = alloc<uint2>(task_cap);
+        // CUB temporary storage: the larger of the sort's and the scan's
+        std::size_t sort_bytes = 0, scan_bytes = 0;
+        cub::DoubleBuffer<std::uint64_t> dk(static_cast<std::uint64_t*>(keys[0]), static_cast<std::uint64_t*>(keys[1]));
+        cub::DoubleBuffer<std::uint32_t> dv(static_cast<std::uint32_t*>(vals[0]), static_cast<std::uint32_t*>(vals[1]));
+        AMALGAM_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, sort_bytes, dk, dv, static_cast<int>(cap), 0, 64,
+                                                           stream));
+        AMALGAM_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(nullptr, scan_bytes, task_count, task_offset,
+                                                         static_cast<int>(ncell + 1), stream));
+        cub_bytes = std::max(sort_bytes, scan_bytes);
+        cub_temp = alloc<unsigned char>(cub_bytes);
+        grid_valid = false;
+    }
+
+    void ensureStaging(std::size_t bytes) {
+        if (bytes <= stage_bytes) return;
+        AMALGAM_CUDA_CHECK(cudaStreamSynchronize(stream));
+        for (void*& p : stage_buf) {
+            if (p) AMALGAM_CUDA_CHECK(cudaFreeHost(p));
+            AMALGAM_CUDA_CHECK(cudaMallocHost(&p, bytes));
+        }
+        stage_bytes = bytes;
+    }
+
+    // ---------------------------------------------------------------- views
+    FluidView view() const {
+        return FluidView{rf[fX],   rf[fY],   rf[fZ], rf[fVX],
+                         rf[fVY],  rf[fVZ],  rf[fRHO], rf[fP],
+                         rf[fM],   static_cast<const std::int32_t*>(kind), static_cast<const std::int32_t*>(material),
+                         rf[fWVX], rf[fWVY], rf[fWVZ]};
+    }
+    IntegratorView integrator() const {
+        return IntegratorView{rf[fX],  rf[fY],    rf[fZ], rf[fVX], rf[fVY], rf[fVZ],
+                              rf[fAX], rf[fAY],   rf[fAZ], rf[fDRHO], rf[fRHO], rf[fP],
+                              static_cast<const std::int32_t*>(kind), static_cast<const std::int32_t*>(material),
+                              vhx,     vhy,       vhz,    rhoh};
+    }
+    CheckView checkView() const {
+        CheckView c{rf[fX], rf[fY], rf[fZ], rf[fVX], rf[fVY], rf[fVZ], rf[fRHO], rf[fAX], rf[fAY], rf[fAZ], rf[fP],
+                    static_cast<const std::int32_t*>(kind), static_cast<const std::int32_t*>(material),
+                    static_cast<const std::int64_t*>(id), cfg.domain.lower, cfg.domain.upper,
+                    cfg.checks.max_density_deviation, cfg.domain.dim};
+        return c;
+    }
+    TaskList taskList() const { return TaskList{tasks, task_offset + ncell}; }
+    std::uint32_t n32() const { return static_cast<std::uint32_t>(n); }
+
+    // ---------------------------------------------------------------- timing
+    bool timing() const { return opt.time_stages && !capturing; }
+    cudaEvent_t nextEvent() {
+        if (event_next == events.size()) {
+            cudaEvent_t e;
+            AMALGAM_CUDA_CHECK(cudaEventCreate(&e));
+            events.push_back(e);
+        }
+        return events[event_next++];
+    }
+    struct Scope {
+        Impl& s;
+        bool on;
+        Scope(Impl& self, int stage) : s(self), on(self.timing()) {
+            if (!on) return;
+            Mark m{stage, s.nextEvent(), s.nextEvent()};
+            AMALGAM_CUDA_CHECK(cudaEventRecord(m.a, s.stream));
+            s.marks.push_back(m);
+        }
+        ~Scope() {
+            if (on) cudaEventRecord(s.marks.back().b, s.stream);
+        }
+    };
+    // Call after a synchronisation.
+    void collectTimes() {
+        for (const Mark& m : marks) {
+            float ms = 0;
+            AMALGAM_CUDA_CHECK(cudaEventElapsedTime(&ms, m.a, m.b));
+            double* slot[] = {&times.keys,   &times.sort,   &times.ranges,     &times.reorder,
+                              &times.density, &times.eos,   &times.walls,      &times.forces,
+                              &times.kick_drift, &times.final_kick, &times.checks, &times.copies};
+            *slot[m.stage] += ms;
+        }
+        marks.clear();
+        event_next = 0;
+    }
+
+    void requireGrid(const char* what) const {
+        if (!grid_valid)
+            throw std::logic_error(std::string("CudaFluidStepper::") + what + ": call rebuildNeighbors() first");
+    }
+
+    // ---------------------------------------------------------------- stages (enqueue only)
+    template <class T>
+    void reorderField(T*& field, T*& scratch, const std::uint32_t* perm) {
+        gatherKernel<T><<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), perm, field, scratch);
+        AMALGAM_CUDA_LAUNCHED("gather");
+        if (opt.use_graph) {
+            AMALGAM_CUDA_CHECK(cudaMemcpyAsync(field, scratch, n * sizeof(T), cudaMemcpyDeviceToDevice, stream));
+        } else {
+            std::swap(field, scratch);
+        }
+    }
+    template <class T>
+    void reorderVoid(void*& field, void*& scratch, const std::uint32_t* perm) {
+        T* f = static_cast<T*>(field);
+        T* s = static_cast<T*>(scratch);
+        reorderField(f, s, perm);
+        field = f;
+        scratch = s;
+    }
+
+    void rebuild(bool in_step) {
+        if (n == 0) {
+            AMALGAM_CUDA_CHECK(cudaMemsetAsync(cell_start, 0, (std::size_t(ncell) + 1) * sizeof(std::uint32_t), stream));
+            AMALGAM_CUDA_CHECK(cudaMemsetAsync(task_offset, 0, (std::size_t(ncell) + 1) * sizeof(std::uint32_t), stream));
+            grid_valid = true;
+            return;
+        }
+        const int end_bit = idbits + cellbits;
+        {
+            Scope t(*this, kKeys);
+            keysKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(grid, n32(), rf[fX], rf[fY], rf[fZ],
+                                                                  static_cast<const std::int64_t*>(id), idbits,
+                                                                  static_cast<std::uint64_t*>(keys[0]),
+                                                                  static_cast<std::uint32_t*>(vals[0]));
+            AMALGAM_CUDA_LAUNCHED("keys");
+        }
+        {
+            Scope t(*this, kSort);
+            cub::DoubleBuffer<std::uint64_t> dk(static_cast<std::uint64_t*>(keys[0]),
+                                                static_cast<std::uint64_t*>(keys[1]));
+            cub::DoubleBuffer<std::uint32_t> dv(static_cast<std::uint32_t*>(vals[0]),
+                                                static_cast<std::uint32_t*>(vals[1]));
+            std::size_t bytes = cub_bytes;
+            AMALGAM_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(cub_temp, bytes, dk, dv, static_cast<int>(n), 0,
+                                                               end_bit, stream));
+            key_sel = dk.selector;
+            val_sel = dv.selector;
+        }
+        const auto* sorted_keys = static_cast<const std::uint64_t*>(keys[key_sel]);
+        const auto* perm = static_cast<const std::uint32_t*>(vals[val_sel]);
+        {
+            Scope t(*this, kRanges);
+            cellStartInteriorKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), idbits, sorted_keys, cell_start);
+            AMALGAM_CUDA_LAUNCHED("cell start");
+            cellStartEndsKernel<<<gridFor(std::size_t(ncell) + 1, kBlock), kBlock, 0, stream>>>(
+                n32(), ncell, idbits, sorted_keys, cell_start);
+            AMALGAM_CUDA_LAUNCHED("cell ends");
+        }
+        {
+            Scope t(*this, kReorder);
+            // scratch: the alternate key buffer (8 bytes a slot) and value buffer (4 bytes)
+            void*& tmp64 = keys[key_sel ^ 1];
+            void*& tmp32 = vals[val_sel ^ 1];
+            const int fields_in_step[] = {fX, fY, fZ, fVX, fVY, fVZ, fRHO, fM, fWVX, fWVY, fWVZ};
+            if (in_step) {
+                // a, drho and p are recomputed for every particle before they are read
+                for (int f : fields_in_step) reorderField(rf[f], tmp_real, perm);
+                reorderField(vhx, tmp_real, perm);
+                reorderField(vhy, tmp_real, perm);
+                reorderField(vhz, tmp_real, perm);
+                reorderField(rhoh, tmp_real, perm);
+            } else {
+                for (int f = 0; f < kRealFields; ++f) reorderField(rf[f], tmp_real, perm);
+            }
+            reorderVoid<std::int64_t>(id, tmp64, perm);
+            reorderVoid<std::int32_t>(kind, tmp32, perm);
+            reorderVoid<std::int32_t>(material, tmp32, perm);
+        }
+        if (opt.loop != LoopMode::PerParticle) {
+            Scope t(*this, kRanges);
+            taskCountKernel<<<gridFor(std::size_t(ncell) + 1, kBlock), kBlock, 0, stream>>>(ncell, cell_start,
+                                                                                             task_count);
+            AMALGAM_CUDA_LAUNCHED("task count");
+            std::size_t bytes = cub_bytes;
+            AMALGAM_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(cub_temp, bytes, task_count, task_offset,
+                                                             static_cast<int>(ncell + 1), stream));
+            taskFillKernel<<<gridFor(ncell, kBlock), kBlock, 0, stream>>>(ncell, cell_start, task_offset, tasks);
+            AMALGAM_CUDA_LAUNCHED("task fill");
+        }
+        grid_valid = true;
+    }
+
+    void density() {
+        requireGrid("computeDensitySummation");
+        Scope t(*this, kDensity);
+        nk.density(fp, view(), grid, n32(), w0, rf[fRHO], opt.loop, taskList(), stream);
+    }
+
+    void walls() {
+        requireGrid("computeWalls");
+        if (n == 0) return;
+        {
+            Scope t(*this, kEos);
+            eosKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(fp, n32(), static_cast<const std::int32_t*>(kind),
+                                                                 static_cast<const std::int32_t*>(material), rf[fRHO],
+                                                                 rf[fP]);
+            AMALGAM_CUDA_LAUNCHED("eos");
+        }
+        Scope t(*this, kWalls);
+        const WallOut out{rf[fP], rf[fRHO], rf[fM], rf[fWVX], rf[fWVY], rf[fWVZ], wall_volume};
+        nk.walls(fp, view(), grid, n32(), out, opt.loop, taskList(), stream);
+    }
+
+    void forces() {
+        requireGrid("computeForces");
+        Scope t(*this, kForces);
+        const ForceOut out{rf[fAX], rf[fAY], rf[fAZ], rf[fDRHO], cfg.domain.dim, continuity};
+        nk.forces(fp, view(), grid, n32(), out, opt.loop, taskList(), stream);
+    }
+
+    void kickDrift(const double* dt_dev, double dt) {
+        if (n == 0) return;
+        Scope t(*this, kKick);
+        kickDriftKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), dt_dev, dt, continuity, integrator());
+        AMALGAM_CUDA_LAUNCHED("kick-drift");
+    }
+
+    void finalKick(const double* dt_dev, double dt) {
+        if (n == 0) return;
+        Scope t(*this, kFinal);
+        finalKickKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(fp, n32(), dt_dev, dt, continuity, integrator());
+        AMALGAM_CUDA_LAUNCHED("final kick");
+    }
+
+    void checkReset(int count) {
+        checkResetKernel<<<1, 32, 0, stream>>>(d_check, count);
+        AMALGAM_CUDA_LAUNCHED("check reset");
+    }
+    void checkInto(int slot) {
+        if (n == 0) return;
+        Scope t(*this, kChecks);
+        checkKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(fp, n32(), checkView(), d_check + slot);
+        AMALGAM_CUDA_LAUNCHED("check");
+    }
+    void checkFinish(int count) {
+        checkFinishKernel<<<1, 32, 0, stream>>>(d_check, count, n32(), static_cast<const std::int64_t*>(id));
+        AMALGAM_CUDA_LAUNCHED("check finish");
+        Scope t(*this, kCopies);
+        AMALGAM_CUDA_CHECK(
+            cudaMemcpyAsync(h_check, d_check, count * sizeof(DeviceCheck), cudaMemcpyDeviceToHost, stream));
+    }
+
+    // The whole step, reading dt from d_dt (so a graph replays it with a new dt).
+    void enqueueStep() {
+        AMALGAM_CUDA_CHECK(cudaMemcpyAsync(d_dt, h_dt, sizeof(double), cudaMemcpyHostToDevice, stream));
+        checkReset(2);
+        kickDrift(d_dt, 0);
+        checkInto(0);
+        rebuild(true);
+        if (!continuity) density();
+        walls();
+        forces();
+        finalKick(d_dt, 0);
+        checkInto(1);
+        checkFinish(2);
+    }
+
+    void invalidateGraph() {
+        if (graph_exec) {
+            AMALGAM_CUDA_CHECK(cudaGraphExecDestroy(graph_exec));
+            graph_exec = nullptr;
+        }
+        graph_warm = false;
+    }
+
+    void captureGraph() {
+        cudaGraph_t g = nullptr;
+        AMALGAM_CUDA_CHECK(cudaStreamBeginCapture(stream, cudaStreamCaptureModeThreadLocal));
+        capturing = true;
+        try {
+            enqueueStep();
+        } catch (...) {
+            capturing = false;
+            cudaStreamEndCapture(stream, &g);
+            if (g) cudaGraphDestroy(g);
+            throw;
+        }
+        capturing = false;
+        AMALGAM_CUDA_CHECK(cudaStreamEndCapture(stream, &g));
+        AMALGAM_CUDA_CHECK(cudaGraphInstantiate(&graph_exec, g, 0));
+        AMALGAM_CUDA_CHECK(cudaGraphDestroy(g));
+    }
+
+    CheckResult toResult(const DeviceCheck& c) const {
+        CheckResult r;
+        for (int q = 0; q < 3; ++q) r.first_id[q] = c.bad[q] < n ? c.id[q] : -1;
+        for (int q = 0; q < 3; ++q)
+            if (c.bad[q] < n) {
+                r.failure = static_cast<CheckFailure>(q + 1);
+                r.id = c.id[q];
+                r.slot = c.bad[q];
+                break;
+            }
+        return r;
+    }
+    static StepMaxima toMaxima(const DeviceCheck& c) {
+        StepMaxima m;
+        std::memcpy(&m.vmax2, &c.vmax2, sizeof(double));
+        std::memcpy(&m.amax2, &c.amax2, sizeof(double));
+        return m;
+    }
+
+    void sync() {
+        AMALGAM_CUDA_CHECK(cudaStreamSynchronize(stream));
+        if (!marks.empty()) collectTimes();
+    }
+
+    // one check of the current state into h_check[0]
+    DeviceCheck checkNow() {
+        checkReset(1);
+        checkInto(0);
+        checkFinish(1);
+        sync();
+        return h_check[0];
+    }
+};
+
+// ==================================================================== public
+
+CudaFluidStepper::CudaFluidStepper(const Config& cfg, const FluidParams& fp, StepperOptions opt) {
+    std::string why;
+    if (!cudaDeviceAvailable(&why)) throw std::runtime_error("CudaFluidStepper: " + why);
+    impl_ = std::make_unique<Impl>(cfg, fp, opt);
+}
+
+CudaFluidStepper::~CudaFluidStepper() = default;
+
+namespace {
+std::vector<real>* realVector(Particles& p, int f) {
+    std::vector<real>* v[] = {&p.x,  &p.y,   &p.z, &p.vx, &p.vy,  &p.vz,  &p.ax,  &p.ay,
+                              &p.az, &p.rho, &p.drho, &p.p, &p.m, &p.wvx, &p.wvy, &p.wvz};
+    static_assert(sizeof(v) / sizeof(v[0]) == kRealFields, "one entry per device real field");
+    return v[f];
+}
+} // namespace
+
+void CudaFluidStepper::upload(const Particles& p) {
+    Impl& s = *impl_;
+    if (p.n_ghost > 0)
+        throw std::invalid_argument("CudaFluidStepper::upload: ghost particles are not supported yet (single rank)");
+    if (p.solid_enabled)
+        throw std::invalid_argument("CudaFluidStepper::upload: the solid module has no GPU stage yet");
+    const std::size_t n = p.n_owned;
+    AMALGAM_CUDA_CHECK(cudaStreamSynchronize(s.stream));
+    if (n > s.cap || s.cap == 0) s.allocate(std::max<std::size_t>(n, 1));
+    s.n = n;
+    std::int64_t max_id = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        if (p.id[i] < 0) throw std::invalid_argument("CudaFluidStepper::upload: negative particle id");
+        max_id = std::max(max_id, p.id[i]);
+    }
+    s.idbits = std::max(1, bitWidth(static_cast<std::uint64_t>(max_id)));
+    if (s.idbits + s.cellbits > 64)
+        throw std::runtime_error("CudaFluidStepper: cell and id bits exceed a 64-bit sort key");
+    s.ensureStaging(std::max<std::size_t>(n, 1) * 8);
+    int k = 0;
+    auto put = [&](void* dst, const void* src, std::size_t bytes) {
+        if (bytes == 0) return;
+        const int b = k++ & 1;
+        AMALGAM_CUDA_CHECK(cudaEventSynchronize(s.stage_ev[b]));
+        std::memcpy(s.stage_buf[b], src, bytes);
+        AMALGAM_CUDA_CHECK(cudaMemcpyAsync(dst, s.stage_buf[b], bytes, cudaMemcpyHostToDevice, s.stream));
+        AMALGAM_CUDA_CHECK(cudaEventRecord(s.stage_ev[b], s.stream));
+    };
+    Particles& q = const_cast<Particles&>(p); // realVector only reads through the pointers
+    for (int f = 0; f < kRealFields; ++f) {
+        const std::vector<real>& v = *realVector(q, f);
+        if (v.size() < n) throw std::invalid_argument("CudaFluidStepper::upload: a core field is shorter than n_owned");
+        put(s.rf[f], v.data(), n * sizeof(real));
+    }
+    put(s.id, p.id.data(), n * sizeof(std::int64_t));
+    put(s.kind, p.kind.data(), n * sizeof(std::int32_t));
+    put(s.material, p.material.data(), n * sizeof(std::int32_t));
+    const std::size_t rb = std::max<std::size_t>(n, 1) * sizeof(real);
+    for (real* z : {s.vhx, s.vhy, s.vhz, s.rhoh}) AMALGAM_CUDA_CHECK(cudaMemsetAsync(z, 0, rb, s.stream));
+    AMALGAM_CUDA_CHECK(cudaStreamSynchronize(s.stream));
+    s.grid_valid = false;
+}
+
+void CudaFluidStepper::download(Particles& p) const {
+    Impl& s = *impl_;
+    const std::size_t n = s.n;
+    AMALGAM_CUDA_CHECK(cudaStreamSynchronize(s.stream));
+    p.setOwned(n);
+    if (n == 0) return;
+    s.ensureStaging(n * 8);
+    struct Item {
+        const void* src;
+        void* dst;
+        std::size_t bytes;
+    };
+    std::vector<Item> items;
+    for (int f = 0; f < kRealFields; ++f) items.push_back({s.rf[f], realVector(p, f)->data(), n * sizeof(real)});
+    items.push_back({s.id, p.id.data(), n * sizeof(std::int64_t)});
+    items.push_back({s.kind, p.kind.data(), n * sizeof(std::int32_t)});
+    items.push_back({s.material, p.material.data(), n * sizeof(std::int32_t)});
+    // copy k to pinned buffer k % 2 while the host drains k - 1
+    for (std::size_t k = 0; k <= items.size(); ++k) {
+        if (k < items.size()) {
+            const int b = static_cast<int>(k & 1);
+            AMALGAM_CUDA_CHECK(cudaMemcpyAsync(s.stage_buf[b], items[k].src, items[k].bytes, cudaMemcpyDeviceToHost,
+                                               s.stream));
+            AMALGAM_CUDA_CHECK(cudaEventRecord(s.stage_ev[b], s.stream));
+        }
+        if (k > 0) {
+            const int b = static_cast<int>((k - 1) & 1);
+            AMALGAM_CUDA_CHECK(cudaEventSynchronize(s.stage_ev[b]));
+            std::memcpy(items[k - 1].dst, s.stage_buf[b], items[k - 1].bytes);
+        }
+    }
+}
+
+std::size_t CudaFluidStepper::size() const { return impl_->n; }
+
+void CudaFluidStepper::rebuildNeighbors() { impl_->rebuild(false); }
+void CudaFluidStepper::computeDensitySummation() { impl_->density(); }
+void CudaFluidStepper::computeWalls() { impl_->walls(); }
+void CudaFluidStepper::computeForces() { impl_->forces(); }
+void CudaFluidStepper::kickDrift(double dt) { impl_->kickDrift(nullptr, dt); }
+void CudaFluidStepper::finalKick(double dt) { impl_->finalKick(nullptr, dt); }
+
+void CudaFluidStepper::evaluate() {
+    Impl& s = *impl_;
+    s.rebuild(false);
+    if (!s.continuity) s.density();
+    s.walls();
+    s.forces();
+}
+
+CheckResult CudaFluidStepper::check() {
+    const DeviceCheck c = impl_->checkNow();
+    return impl_->toResult(c);
+}
+
+StepMaxima CudaFluidStepper::maxima() { return Impl::toMaxima(impl_->checkNow()); }
+
+double CudaFluidStepper::computeTimeStep(std::string& limiter) {
+    const StepMaxima m = maxima();
+    return timeStepFromMaxima(impl_->cfg, impl_->fp, std::sqrt(m.vmax2), std::sqrt(m.amax2), limiter);
+}
+
+StepReport CudaFluidStepper::step(double dt) {
+    Impl& s = *impl_;
+    s.requireGrid("step");
+    *s.h_dt = dt;
+    if (s.opt.use_graph && s.graph_warm) {
+        if (!s.graph_exec) s.captureGraph();
+        AMALGAM_CUDA_CHECK(cudaGraphLaunch(s.graph_exec, s.stream));
+    } else {
+        s.enqueueStep();
+        s.graph_warm = true;
+    }
+    s.sync();
+    s.times.steps += 1;
+    StepReport r;
+    r.after_drift = s.toResult(s.h_check[0]);
+    r.after_step = s.toResult(s.h_check[1]);
+    r.maxima = Impl::toMaxima(s.h_check[1]);
+    return r;
+}
+
+void CudaFluidStepper::synchronize() const { impl_->sync(); }
+
+const StageTimes& CudaFluidStepper::stageTimes() const { return impl_->times; }
+void CudaFluidStepper::resetStageTimes() { impl_->times = StageTimes{}; }
+void CudaFluidStepper::setTimeStages(bool on) { impl_->opt.time_stages = on && !impl_->opt.use_graph; }
+std::size_t CudaFluidStepper::deviceBytes() const { return impl_->allocated; }
+const StepperOptions& CudaFluidStepper::options() const { return impl_->opt; }
+
+NeighborStats CudaFluidStepper::neighborStats() {
+    Impl& s = *impl_;
+    s.requireGrid("neighborStats");
+    NeighborStats st;
+    if (s.n == 0) return st;
+    AMALGAM_CUDA_CHECK(cudaMemsetAsync(s.d_stats, 0, 3 * sizeof(unsigned long long), s.stream));
+    statsKernel<<<gridFor(s.n, kBlock), kBlock, 0, s.stream>>>(s.fp, s.view(), s.grid, s.n32(), s.d_stats);
+    AMALGAM_CUDA_LAUNCHED("stats");
+    unsigned long long h[3];
+    AMALGAM_CUDA_CHECK(cudaMemcpyAsync(h, s.d_stats, sizeof h, cudaMemcpyDeviceToHost, s.stream));
+    s.sync();
+    st.candidates_per_particle = double(h[0]) / double(s.n);
+    st.neighbors_per_particle = double(h[1]) / double(s.n);
+    st.fluid_fraction = double(h[2]) / double(s.n);
+    return st;
+}
+
+} // namespace amalgam::gpu

@@ -1,0 +1,253 @@
+// SPDX-License-Identifier: BSD-3-Clause
+//! \file neighbor_kernels.cuh
+//! \brief The neighbour-sum stages as CUDA kernels. Each stage's per-particle body is the CPU
+//! loop's body verbatim: forEachNeighbor + densityPair / wallPair + wallFinish / fluidPair from
+//! the AMALGAM_HD headers. Only the mapping of threads to particles differs between modes:
+//!  - PerParticle: thread k handles sorted slot k.
+//!  - CellTasks: a persistent grid of warps walks a task list; a task is <= 32 slots of one
+//!    cell, so a warp's lanes scan identical cell rows (no divergence between cells).
+//!  - CellTasksQueued (forces only): as CellTasks, and the lanes first queue the neighbours
+//!    that pass the cut-off in shared memory and evaluate fluidPair on the queue when a lane's
+//!    queue is full, so the expensive pair body runs with (nearly) all lanes active instead of
+//!    the 15% that pass the cut-off per candidate. The candidates, the cut-off test and the
+//!    order of the pairs per particle are those of forEachNeighbor, so the sums are the same.
+//! Included once per variant translation unit, which defines AMALGAM_NEIGHBOR_KERNELS_FACTORY
+//! and AMALGAM_NEIGHBOR_KERNELS_NAME.
+#pragma once
+
+#include "cuda_util.cuh"
+#include "neighbor_kernels.hpp"
+
+#include <amalgam/fluid/interact.hpp>
+#include <amalgam/neighbor/cell_grid.hpp>
+
+#include <limits>
+
+#ifndef AMALGAM_NEIGHBOR_KERNELS_FACTORY
+#error "define AMALGAM_NEIGHBOR_KERNELS_FACTORY before including neighbor_kernels.cuh"
+#endif
+
+namespace amalgam::gpu::detail {
+namespace {
+
+constexpr int kNeighborBlock = 128;
+constexpr int kQueue = 32; //!< queued pairs per lane before a flush
+
+// ---------------------------------------------------------------- per-particle bodies
+
+// Simulation::computeDensitySummation, fluid particle i.
+__device__ __forceinline__ void densityBody(const FluidParams& P, const FluidView& V, const CellGridView& g,
+                                            std::uint32_t i, real w0, real* rho_out) {
+    if (V.kind[i] != kFluid) return;
+    real rho = V.m[i] * w0;
+    forEachNeighbor(g, V.x, V.y, V.z, i, P.support2,
+                    [&](std::uint32_t j, const Vec3&, real r2) { rho += densityPair(P, V, j, r2); });
+    rho_out[i] = rho;
+}
+
+// Simulation::computeWalls, second loop, boundary particle i. Boundary threads write p, rho, m
+// of boundary slots only, and wallPair reads those of fluid slots only.
+__device__ __forceinline__ void wallBody(const FluidParams& P, const FluidView& V, const CellGridView& g,
+                                         std::uint32_t i, const WallOut& out) {
+    if (V.kind[i] != kBoundary) return;
+    WallAccum acc;
+    forEachNeighbor(g, V.x, V.y, V.z, i, P.support2,
+                    [&](std::uint32_t j, const Vec3& xij, real r2) { wallPair(P, V, j, xij, r2, acc); });
+    const WallState s = wallFinish(P, acc, Vec3{V.vx[i], V.vy[i], V.vz[i]}, Vec3{0, 0, 0}, V.material[i]);
+    out.p[i] = s.p;
+    out.rho[i] = s.rho;
+    out.m[i] = s.rho * out.wall_volume;
+    out.wvx[i] = s.v_noslip.x;
+    out.wvy[i] = s.v_noslip.y;
+    out.wvz[i] = s.v_noslip.z;
+}
+
+__device__ __forceinline__ void forceStore(const FluidParams& P, std::uint32_t i, const FluidAccum& acc,
+                                           const ForceOut& out) {
+    out.ax[i] = acc.a.x + P.g.x;
+    out.ay[i] = acc.a.y + P.g.y;
+    out.az[i] = out.dim == 3 ? acc.a.z + P.g.z : real(0);
+    out.drho[i] = out.continuity ? acc.drho : real(0);
+}
+
+__device__ __forceinline__ void forceZero(std::uint32_t i, const ForceOut& out) {
+    out.ax[i] = out.ay[i] = out.az[i] = 0;
+    out.drho[i] = 0;
+}
+
+// Simulation::computeForces, particle i.
+__device__ __forceinline__ void forceBody(const FluidParams& P, const FluidView& V, const CellGridView& g,
+                                          std::uint32_t i, const ForceOut& out) {
+    if (V.kind[i] != kFluid) {
+        forceZero(i, out);
+        return;
+    }
+    FluidAccum acc;
+    forEachNeighbor(g, V.x, V.y, V.z, i, P.support2,
+                    [&](std::uint32_t j, const Vec3& xij, real r2) { fluidPair(P, V, i, j, xij, r2, acc); });
+    forceStore(P, i, acc, out);
+}
+
+// The same sum with a per-lane queue: forEachNeighbor runs with no cut-off, so every lane of a
+// converged group enters the visitor for every candidate; the visitor applies the stage's own
+// cut-off (r2 < support2, the test forEachNeighbor would have made) and queues j. When any lane
+// of the group has a full queue, the group evaluates its queues (in order) together.
+__device__ __forceinline__ void forceBodyQueued(const FluidParams& P, const FluidView& V, const CellGridView& g,
+                                                std::uint32_t i, const ForceOut& out, std::uint32_t (*queue)[32],
+                                                std::uint32_t lane) {
+    if (V.kind[i] != kFluid) {
+        forceZero(i, out);
+        return;
+    }
+    FluidAccum acc;
+    int count = 0;
+    const real xi = V.x[i], yi = V.y[i], zi = V.z[i];
+    auto flush = [&]() {
+        for (int k = 0; k < count; ++k) {
+            const std::uint32_t j = queue[k][lane];
+            // the same expressions as forEachNeighbor's
+            const Vec3 xij{xi - V.x[j], yi - V.y[j], zi - V.z[j]};
+            const real r2 = norm2(xij);
+            fluidPair(P, V, i, j, xij, r2, acc);
+        }
+        count = 0;
+    };
+    const real no_cutoff = std::numeric_limits<real>::infinity();
+    forEachNeighbor(g, V.x, V.y, V.z, i, no_cutoff, [&](std::uint32_t j, const Vec3&, real r2) {
+        if (r2 < P.support2) queue[count++][lane] = j;
+        if (__any_sync(__activemask(), count == kQueue)) flush();
+    });
+    flush();
+    forceStore(P, i, acc, out);
+}
+
+// ---------------------------------------------------------------- thread mappings
+
+// Persistent warps over the task list (static round robin).
+template <class F>
+__device__ __forceinline__ void forEachTask(const TaskList& T, F&& f) {
+    const std::uint32_t lane = threadIdx.x & 31u;
+    const std::uint32_t warp = (blockIdx.x * blockDim.x + threadIdx.x) >> 5;
+    const std::uint32_t nwarps = (gridDim.x * blockDim.x) >> 5;
+    const std::uint32_t count = *T.count;
+    for (std::uint32_t t = warp; t < count; t += nwarps) {
+        const uint2 task = T.tasks[t];
+        const std::uint32_t i = task.x + lane;
+        if (i < task.y) f(i, lane);
+        __syncwarp();
+    }
+}
+
+__global__ void __launch_bounds__(kNeighborBlock)
+    densityPerParticle(const __grid_constant__ FluidParams P, const FluidView V, const CellGridView g,
+                       std::uint32_t n, real w0, real* rho) {
+    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i < n) densityBody(P, V, g, i, w0, rho);
+}
+
+__global__ void __launch_bounds__(kNeighborBlock)
+    densityTasks(const __grid_constant__ FluidParams P, const FluidView V, const CellGridView g, const TaskList T,
+                 real w0, real* rho) {
+    forEachTask(T, [&](std::uint32_t i, std::uint32_t) { densityBody(P, V, g, i, w0, rho); });
+}
+
+__global__ void __launch_bounds__(kNeighborBlock)
+    wallPerParticle(const __grid_constant__ FluidParams P, const FluidView V, const CellGridView g, std::uint32_t n,
+                    const WallOut out) {
+    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i < n) wallBody(P, V, g, i, out);
+}
+
+__global__ void __launch_bounds__(kNeighborBlock)
+    wallTasks(const __grid_constant__ FluidParams P, const FluidView V, const CellGridView g, const TaskList T,
+              const WallOut out) {
+    forEachTask(T, [&](std::uint32_t i, std::uint32_t) { wallBody(P, V, g, i, out); });
+}
+
+__global__ void __launch_bounds__(kNeighborBlock)
+    forcePerParticle(const __grid_constant__ FluidParams P, const FluidView V, const CellGridView g,
+                     std::uint32_t n, const ForceOut out) {
+    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i < n) forceBody(P, V, g, i, out);
+}
+
+__global__ void __launch_bounds__(kNeighborBlock)
+    forceTasks(const __grid_constant__ FluidParams P, const FluidView V, const CellGridView g, const TaskList T,
+               const ForceOut out) {
+    forEachTask(T, [&](std::uint32_t i, std::uint32_t) { forceBody(P, V, g, i, out); });
+}
+
+__global__ void __launch_bounds__(kNeighborBlock)
+    forceTasksQueued(const __grid_constant__ FluidParams P, const FluidView V, const CellGridView g,
+                     const TaskList T, const ForceOut out) {
+    __shared__ std::uint32_t queue[kNeighborBlock / 32][kQueue][32];
+    std::uint32_t(*mine)[32] = queue[threadIdx.x >> 5];
+    forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) { forceBodyQueued(P, V, g, i, out, mine, lane); });
+}
+
+// ---------------------------------------------------------------- launchers
+
+int multiprocessors() {
+    static const int count = [] {
+        int dev = 0, sms = 0;
+        AMALGAM_CUDA_CHECK(cudaGetDevice(&dev));
+        AMALGAM_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, dev));
+        return sms;
+    }();
+    return count;
+}
+
+// Blocks of a persistent grid that fill every multiprocessor once.
+template <class K>
+unsigned int persistentBlocks(K kernel) {
+    int per_sm = 0;
+    AMALGAM_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, kernel, kNeighborBlock, 0));
+    return static_cast<unsigned int>((per_sm > 0 ? per_sm : 1) * multiprocessors());
+}
+
+void launchDensity(const FluidParams& P, const FluidView& V, const CellGridView& g, std::uint32_t n, real w0,
+                   real* rho, LoopMode mode, const TaskList& T, cudaStream_t s) {
+    if (n == 0) return;
+    if (mode == LoopMode::PerParticle) {
+        densityPerParticle<<<gridFor(n, kNeighborBlock), kNeighborBlock, 0, s>>>(P, V, g, n, w0, rho);
+    } else {
+        static const unsigned int blocks = persistentBlocks(densityTasks);
+        densityTasks<<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, w0, rho);
+    }
+    AMALGAM_CUDA_LAUNCHED("density");
+}
+
+void launchWalls(const FluidParams& P, const FluidView& V, const CellGridView& g, std::uint32_t n, const WallOut& out,
+                 LoopMode mode, const TaskList& T, cudaStream_t s) {
+    if (n == 0) return;
+    if (mode == LoopMode::PerParticle) {
+        wallPerParticle<<<gridFor(n, kNeighborBlock), kNeighborBlock, 0, s>>>(P, V, g, n, out);
+    } else {
+        static const unsigned int blocks = persistentBlocks(wallTasks);
+        wallTasks<<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, out);
+    }
+    AMALGAM_CUDA_LAUNCHED("walls");
+}
+
+void launchForces(const FluidParams& P, const FluidView& V, const CellGridView& g, std::uint32_t n,
+                  const ForceOut& out, LoopMode mode, const TaskList& T, cudaStream_t s) {
+    if (n == 0) return;
+    if (mode == LoopMode::PerParticle) {
+        forcePerParticle<<<gridFor(n, kNeighborBlock), kNeighborBlock, 0, s>>>(P, V, g, n, out);
+    } else if (mode == LoopMode::CellTasks) {
+        static const unsigned int blocks = persistentBlocks(forceTasks);
+        forceTasks<<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, out);
+    } else {
+        static const unsigned int blocks = persistentBlocks(forceTasksQueued);
+        forceTasksQueued<<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, out);
+    }
+    AMALGAM_CUDA_LAUNCHED("forces");
+}
+
+} // namespace
+
+NeighborKernels AMALGAM_NEIGHBOR_KERNELS_FACTORY() {
+    return NeighborKernels{&launchDensity, &launchWalls, &launchForces, AMALGAM_NEIGHBOR_KERNELS_NAME};
+}
+
+} // namespace amalgam::gpu::detail

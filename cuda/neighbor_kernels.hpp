@@ -1,0 +1,53 @@
+// SPDX-License-Identifier: BSD-3-Clause
+//! \file neighbor_kernels.hpp
+//! \brief Internal: launchers of the neighbour-sum kernels (density, walls, forces). The same
+//! kernel source (neighbor_kernels.cuh) is compiled twice: neighbor_kernels_precise.cu with the
+//! default IEEE division and square root, neighbor_kernels_fast.cu with -prec-div=false
+//! -prec-sqrt=false -ftz=true (cuda/cuda.cmake). The stepper picks one table at run time.
+#pragma once
+
+#include <amalgam/fluid/interact.hpp>
+#include <amalgam/gpu/cuda_fluid.hpp>
+#include <amalgam/neighbor/cell_grid.hpp>
+
+#include <cuda_runtime.h>
+
+#include <cstdint>
+
+namespace amalgam::gpu::detail {
+
+//! Work items of the cell-task loops: each task is at most 32 consecutive sorted slots of ONE
+//! cell ([x, y)), so the 32 lanes of a warp scan the same 27 cells in lock step.
+struct TaskList {
+    const uint2* tasks;
+    const std::uint32_t* count; //!< device pointer to the number of tasks
+};
+
+//! Outputs of the wall stage (boundary particles only).
+struct WallOut {
+    real *p, *rho, *m;
+    real *wvx, *wvy, *wvz; //!< no-slip velocities (read by fluidPair for viscous fluids)
+    real wall_volume;      //!< dx^dim, as Simulation::computeWalls
+};
+
+//! Outputs of the force stage (every owned particle: walls get zeros).
+struct ForceOut {
+    real *ax, *ay, *az, *drho;
+    int dim;
+    bool continuity;
+};
+
+struct NeighborKernels {
+    void (*density)(const FluidParams& P, const FluidView& V, const CellGridView& g, std::uint32_t n, real w0,
+                    real* rho, LoopMode mode, const TaskList& tasks, cudaStream_t s);
+    void (*walls)(const FluidParams& P, const FluidView& V, const CellGridView& g, std::uint32_t n, const WallOut& out,
+                  LoopMode mode, const TaskList& tasks, cudaStream_t s);
+    void (*forces)(const FluidParams& P, const FluidView& V, const CellGridView& g, std::uint32_t n,
+                   const ForceOut& out, LoopMode mode, const TaskList& tasks, cudaStream_t s);
+    const char* name;
+};
+
+NeighborKernels neighborKernelsPrecise();
+NeighborKernels neighborKernelsFast();
+
+} // namespace amalgam::gpu::detail

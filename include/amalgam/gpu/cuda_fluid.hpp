@@ -1,0 +1,164 @@
+// SPDX-License-Identifier: BSD-3-Clause
+//! \file cuda_fluid.hpp
+//! \brief Device-resident WCSPH fluid stepper: the particles live on the GPU and every stage of
+//! Simulation::step() runs there, calling the same AMALGAM_HD physics (fluidPair, wallPair,
+//! wallFinish, densityPair, forEachNeighbor, TaitEos) as the CPU loops in src/solver.
+//!
+//! Host-visible: this header includes no CUDA header, so host code (the app, tests, the solver)
+//! can use it in any build. Without AMALGAM_ENABLE_CUDA the class exists but its constructor
+//! throws, and `cudaDeviceAvailable()` says why (src/gpu/cuda_stub.cpp).
+//!
+//! Data model: one device array per core Particles field (x y z vx vy vz ax ay az rho drho p m
+//! wvx wvy wvz id kind material), plus scratch (half-step velocity and density, sort keys, one
+//! gather buffer, cell ranges and tasks). `rebuildNeighbors()` sorts by (cell, global id) with a
+//! CUB radix sort and moves every field, so device slot k is entry k of the CPU's (cell, id)
+//! index (CellList::index): every neighbour sum visits the same neighbours in the same order.
+//!
+//! Single rank for now: upload() refuses ghosts (n_ghost > 0) and the solid fields, and the
+//! constructor refuses periodic domains.
+#pragma once
+
+#include <amalgam/deck/config.hpp>
+#include <amalgam/fluid/interact.hpp>
+#include <amalgam/particles/particles.hpp>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+namespace amalgam::gpu {
+
+//! True when the CUDA backend is built and a device can be used; otherwise `why` (if given)
+//! gets a one-line reason ("built without CUDA", "no CUDA device", the driver's error).
+bool cudaDeviceAvailable(std::string* why = nullptr);
+//! "NVIDIA H100 80GB HBM3 (sm_90, 132 SMs, 79.1 GiB)" or "" without a device.
+std::string cudaDeviceDescription();
+
+//! Which run-time check failed (same order of precedence as Simulation::check).
+enum class CheckFailure : int { None = 0, NonFinite = 1, LeftDomain = 2, Density = 3 };
+
+//! Result of the device check: the first offending particle (lowest slot) of each kind.
+struct CheckResult {
+    CheckFailure failure{CheckFailure::None}; //!< the first kind that failed, in precedence order
+    std::int64_t id{-1};                      //!< global id of that particle (-1: none)
+    std::size_t slot{0};                      //!< its slot in the device order
+    std::int64_t first_id[3]{-1, -1, -1};     //!< first offender per kind: non-finite, domain, density
+    bool ok() const { return failure == CheckFailure::None; }
+};
+
+//! Max |v|^2 and |a|^2 over fluid particles (double, as Simulation::computeTimeStep).
+struct StepMaxima {
+    double vmax2{0}, amax2{0};
+};
+
+//! What one device step reports back (one small pinned copy per step).
+struct StepReport {
+    CheckResult after_drift; //!< check("after the drift")
+    CheckResult after_step;  //!< check("after the step")
+    StepMaxima maxima;       //!< at the end of the step, for the next dt
+    bool ok() const { return after_drift.ok() && after_step.ok(); }
+};
+
+//! Accumulated device time per stage [ms] (cudaEvents; only with StepperOptions::time_stages).
+struct StageTimes {
+    double keys{0}, sort{0}, ranges{0}, reorder{0};
+    double density{0}, eos{0}, walls{0}, forces{0};
+    double kick_drift{0}, final_kick{0}, checks{0}, copies{0};
+    long steps{0};
+    double total() const {
+        return keys + sort + ranges + reorder + density + eos + walls + forces + kick_drift + final_kick + checks +
+               copies;
+    }
+};
+
+//! How threads map to particles in the neighbour kernels (see cuda/neighbor_kernels.cuh).
+enum class LoopMode : int {
+    PerParticle = 0,     //!< thread k = sorted slot k
+    CellTasks = 1,       //!< persistent warps over tasks of <= 32 slots of one cell
+    CellTasksQueued = 2, //!< CellTasks, and forces evaluate pairs from a per-lane queue
+};
+
+struct StepperOptions {
+    LoopMode loop{LoopMode::CellTasksQueued};
+    //! Neighbour kernels (density, walls, forces) from the translation unit built with
+    //! -prec-div=false -prec-sqrt=false -ftz=true (float only; in double it is the same code).
+    bool fast_math{false};
+    //! Capture step() once in a CUDA graph and replay it (for small, launch-bound scenes).
+    //! The rebuild then copies gathered fields back instead of swapping buffers.
+    bool use_graph{false};
+    //! Record cudaEvents around every stage (StageTimes). Off in graph mode.
+    bool time_stages{false};
+};
+
+//! Neighbour statistics of the current grid (diagnostics for the benchmark floor).
+struct NeighborStats {
+    double candidates_per_particle{0}; //!< slots scanned by forEachNeighbor (9 or 3 row ranges)
+    double neighbors_per_particle{0};  //!< pairs with r < support
+    double fluid_fraction{0};
+};
+
+class CudaFluidStepper {
+public:
+    //! `cfg` and `fp` as the CPU Simulation builds them (Simulation::fluidParams()).
+    CudaFluidStepper(const Config& cfg, const FluidParams& fp, StepperOptions opt = {});
+    ~CudaFluidStepper();
+    CudaFluidStepper(const CudaFluidStepper&) = delete;
+    CudaFluidStepper& operator=(const CudaFluidStepper&) = delete;
+
+    //! Copy all fields of owned particles to the device (through pinned buffers). The device
+    //! order is the host order until the next rebuildNeighbors(). Throws if p.n_ghost > 0.
+    void upload(const Particles& p);
+    //! Copy all fields back (device order); p gets n_owned = size(), n_ghost = 0.
+    void download(Particles& p) const;
+    std::size_t size() const;
+
+    // ---- stages of Simulation, same semantics, all on the device (asynchronous) ----
+    void rebuildNeighbors();          //!< keys, radix sort by (cell, id), cell ranges, reorder
+    void computeDensitySummation();   //!< rho of fluid = m W(0) + sum densityPair
+    void computeWalls();              //!< fluid p from the EOS, then Adami walls (p, rho, m, v_noslip)
+    void computeForces();             //!< a, drho of fluid (0 for walls)
+    void kickDrift(double dt);        //!< first half of step(): vh, rhoh, x, predicted v, rho
+    void finalKick(double dt);        //!< last part of step(): v, rho, p
+    //! rebuild + (summation) + walls + forces at the current state, like Simulation::evaluate().
+    void evaluate();
+
+    //! Run-time check over owned particles (synchronises).
+    CheckResult check();
+    //! Max |v|^2, |a|^2 over fluid (synchronises).
+    StepMaxima maxima();
+    //! Simulation::computeTimeStep on the device maxima (synchronises).
+    double computeTimeStep(std::string& limiter);
+
+    //! One whole step with time step dt (Simulation::step without the backup, the time
+    //! bookkeeping and the dt-collapse check): kickDrift, check, rebuild, [density], walls,
+    //! forces, finalKick, check + maxima. One synchronisation at the end.
+    StepReport step(double dt);
+
+    //! Wait for all queued device work.
+    void synchronize() const;
+
+    const StageTimes& stageTimes() const;
+    void resetStageTimes();
+    //! Switch the per-stage cudaEvents on or off (ignored in graph mode).
+    void setTimeStages(bool on);
+    //! Bytes of device memory this stepper allocated (fields, scratch, sort storage, grid).
+    std::size_t deviceBytes() const;
+    NeighborStats neighborStats();
+    const StepperOptions& options() const;
+
+    struct Impl;
+
+private:
+    std::unique_ptr<Impl> impl_;
+};
+
+//! The card's ceilings, measured: device-to-device copy bandwidth (bytes read + written) and
+//! the rate of dependent-free FMA chains (2 flops per FMA) in float and double.
+struct DeviceCeilings {
+    double copy_bytes_per_s{0};
+    double fp32_flops{0};
+    double fp64_flops{0};
+};
+DeviceCeilings measureDeviceCeilings();
+
+} // namespace amalgam::gpu
