@@ -1,0 +1,36 @@
+# GPU tests (only when the CUDA backend is built): one Catch2 binary from tests/gpu/test_*.cpp
+# comparing every GPU stage and whole steps with the CPU Simulation. Without a CUDA device the
+# binary prints "no CUDA device: skipping" and returns 77, which ctest shows as skipped.
+# Also: the GPU benchmark program (tests/gpu/bench_fluid.cpp, run by scripts/bench-gpu) and a
+# compute-sanitizer memcheck run of the short test case.
+if(NOT AMALGAM_ENABLE_CUDA)
+  return()
+endif()
+
+file(GLOB AMALGAM_GPU_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/gpu/test_*.cpp)
+add_executable(amalgam_gpu_tests ${AMALGAM_GPU_TESTS} ${CMAKE_CURRENT_SOURCE_DIR}/gpu/main_gpu.cpp)
+target_link_libraries(amalgam_gpu_tests PRIVATE amalgam::core Catch2::Catch2)
+target_compile_definitions(amalgam_gpu_tests PRIVATE
+  AMALGAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" AMALGAM_BINARY_DIR="${CMAKE_BINARY_DIR}")
+target_compile_options(amalgam_gpu_tests PRIVATE -Wall -Wextra)
+
+amalgam_register_areas(amalgam_gpu_tests gpu fluid)
+set_tests_properties(gpu.fluid gpu.untagged PROPERTIES RESOURCE_LOCK gpu SKIP_RETURN_CODE 77)
+
+find_program(AMALGAM_COMPUTE_SANITIZER compute-sanitizer HINTS ${CUDAToolkit_BIN_DIR} DOC "CUDA compute-sanitizer")
+if(AMALGAM_COMPUTE_SANITIZER)
+  add_test(NAME gpu.fluid_memcheck
+    COMMAND ${AMALGAM_COMPUTE_SANITIZER} --tool memcheck --error-exitcode 1
+      $<TARGET_FILE:amalgam_gpu_tests> "[memcheck]"
+    WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+else()
+  add_test(NAME gpu.fluid_memcheck
+    COMMAND sh -c "echo 'compute-sanitizer was not found when CMake configured: skipping'; exit 77")
+endif()
+set_tests_properties(gpu.fluid_memcheck PROPERTIES LABELS "gpu;fluid" RESOURCE_LOCK gpu
+  SKIP_RETURN_CODE 77 TIMEOUT 1800)
+
+add_executable(amalgam_bench_gpu ${CMAKE_CURRENT_SOURCE_DIR}/gpu/bench_fluid.cpp)
+target_link_libraries(amalgam_bench_gpu PRIVATE amalgam::core CUDA::cudart)
+target_compile_definitions(amalgam_bench_gpu PRIVATE AMALGAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_compile_options(amalgam_bench_gpu PRIVATE -Wall -Wextra)

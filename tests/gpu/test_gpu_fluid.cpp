@@ -1,0 +1,330 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// GPU against CPU, stage by stage and step by step, on the same particles: the CPU Simulation
+// is the oracle. Differences are max-norm relative over the compared particles (matched by
+// global id): max_i |gpu_i - cpu_i| / max_i |cpu_i|, Euclidean for vectors. Every comparison
+// prints a GPUCMP line with the measured numbers.
+#include <catch2/catch.hpp>
+
+#include "gpu_compare.hpp"
+
+#include <amalgam/gpu/cuda_fluid.hpp>
+#include <amalgam/gpu/time_step.hpp>
+#include <amalgam/solver/simulation.hpp>
+
+#include <cstring>
+#include <limits>
+#include <memory>
+
+using namespace amalgam;
+using namespace amalgam::gputest;
+using gpu::CudaFluidStepper;
+using gpu::LoopMode;
+using gpu::StepperOptions;
+
+namespace {
+
+const LoopMode kModes[] = {LoopMode::PerParticle, LoopMode::CellTasks, LoopMode::CellTasksQueued};
+
+struct Case {
+    std::string name;
+    Config cfg;
+};
+
+std::vector<Case> stageCases() {
+    return {
+        {"2d dam break", deck2d()},
+        {"3d spheric dx=0.04", deck3d()},
+        {"2d summation+viscous", deck2d({"sph.density=summation", "materials.water.viscosity=0.05"})},
+    };
+}
+
+std::unique_ptr<Simulation> makeSim(const Config& cfg) {
+    auto sim = std::make_unique<Simulation>(cfg, comm());
+    sim->initialize();
+    return sim;
+}
+
+bool sameBits(const void* a, const void* b, std::size_t bytes) { return std::memcmp(a, b, bytes) == 0; }
+
+void checkDiff(const std::string& ctx, const Diff& d, double tol) {
+    report(ctx, d, tol);
+    INFO(ctx << " " << d.what << ": rel " << d.rel() << " (max|d| " << d.max_abs << ", max|ref| " << d.ref << ")");
+    CHECK(d.count > 0);
+    CHECK(d.rel() <= tol);
+}
+
+// Compare everything a whole step produces.
+void compareState(const std::string& ctx, const Particles& g, const Particles& c, double tol, real dx) {
+    const Diff dxp = diffVector("x", g, c, &Particles::x, &Particles::y, &Particles::z);
+    checkDiff(ctx, dxp, tol);
+    std::printf("GPUCMP %-44s x in units of dx: max|d|/dx = %.3e\n", ctx.c_str(), dxp.max_abs / dx);
+    checkDiff(ctx, diffVector("v", g, c, &Particles::vx, &Particles::vy, &Particles::vz, Only::Fluid), tol);
+    checkDiff(ctx, diffScalar("rho", g, c, &Particles::rho), tol);
+    checkDiff(ctx, diffScalar("p", g, c, &Particles::p), tol);
+    checkDiff(ctx, diffVector("a", g, c, &Particles::ax, &Particles::ay, &Particles::az, Only::Fluid), tol);
+    checkDiff(ctx, diffScalar("drho", g, c, &Particles::drho, Only::Fluid), tol);
+}
+
+} // namespace
+
+TEST_CASE("GPU neighbour rebuild gives the CPU (cell, id) order and moves every field exactly", "[fluid][gpu]") {
+    for (Case& k : stageCases()) {
+        auto sim = makeSim(k.cfg);
+        Particles& p = sim->particles();
+        REQUIRE(p.n_ghost == 0);
+        perturbFluid(p, k.cfg.sph.dx, real(0.4), real(0.1), 7);
+        // shuffle the slots so the sort has work to do
+        std::vector<std::size_t> perm(p.n_owned);
+        std::iota(perm.begin(), perm.end(), std::size_t(0));
+        std::shuffle(perm.begin(), perm.end(), std::mt19937(11));
+        p.permute(perm);
+        // the CPU index: sorted entry e is particle slot slots[e], in (cell, id) order
+        sim->rebuildNeighbors();
+        const std::vector<std::uint32_t> slots = sim->cells().sortedSlots();
+        REQUIRE(slots.size() == p.n_owned);
+        Particles cpu = p;
+        cpu.permute(std::vector<std::size_t>(slots.begin(), slots.end()));
+        for (LoopMode mode : kModes) {
+            StepperOptions opt;
+            opt.loop = mode;
+            CudaFluidStepper g(k.cfg, sim->fluidParams(), opt);
+            g.upload(p);
+            g.rebuildNeighbors();
+            Particles gp;
+            g.download(gp);
+            INFO(k.name << " " << modeName(mode));
+            REQUIRE(gp.n_owned == cpu.n_owned);
+            CHECK(gp.id == cpu.id);
+            auto cf = cpu.coreRealFields();
+            auto gf = gp.coreRealFields();
+            for (std::size_t q = 0; q < cf.size(); ++q) {
+                INFO("field " << cf[q].name);
+                CHECK(sameBits(cf[q].data->data(), gf[q].data->data(), cpu.n_owned * sizeof(real)));
+            }
+            CHECK(gp.kind == cpu.kind);
+            CHECK(gp.material == cpu.material);
+            std::printf("GPUCMP %-44s rebuild: %zu particles, (cell, id) order and fields identical: %s\n",
+                        (k.name + " " + modeName(mode)).c_str(), cpu.n_owned, gp.id == cpu.id ? "yes" : "NO");
+        }
+    }
+}
+
+TEST_CASE("GPU stages (density, walls, forces) match the CPU stages", "[fluid][gpu]") {
+    for (Case& k : stageCases()) {
+        for (LoopMode mode : kModes) {
+            for (bool fast : {false, true}) {
+                if (fast && (AMALGAM_DOUBLE_PRECISION || mode != LoopMode::CellTasksQueued)) continue;
+                auto sim = makeSim(k.cfg);
+                perturbFluid(sim->particles(), k.cfg.sph.dx, real(0.2), real(0.2), 3);
+                StepperOptions opt;
+                opt.loop = mode;
+                opt.fast_math = fast;
+                CudaFluidStepper g(k.cfg, sim->fluidParams(), opt);
+                g.upload(sim->particles());
+                const std::string ctx = k.name + " " + modeName(mode) + (fast ? " fast" : "");
+                INFO(ctx);
+                sim->rebuildNeighbors();
+                g.rebuildNeighbors();
+                Particles gp;
+                if (k.cfg.sph.density == DensityMethod::Summation) {
+                    sim->computeDensitySummation();
+                    g.computeDensitySummation();
+                    g.download(gp);
+                    checkDiff(ctx + " density", diffScalar("rho", gp, sim->particles(), &Particles::rho, Only::Fluid),
+                              kTol);
+                }
+                sim->computeWalls();
+                g.computeWalls();
+                g.download(gp);
+                const Particles& c = sim->particles();
+                checkDiff(ctx + " walls", diffScalar("p", gp, c, &Particles::p), kTol);
+                checkDiff(ctx + " walls", diffScalar("rho_wall", gp, c, &Particles::rho, Only::Boundary), kTol);
+                checkDiff(ctx + " walls", diffScalar("m_wall", gp, c, &Particles::m, Only::Boundary), kTol);
+                sim->computeForces();
+                g.computeForces();
+                g.download(gp);
+                checkDiff(ctx + " forces",
+                          diffVector("a", gp, c, &Particles::ax, &Particles::ay, &Particles::az, Only::Fluid), kTol);
+                checkDiff(ctx + " forces", diffScalar("drho", gp, c, &Particles::drho, Only::Fluid), kTol);
+                // the time step from the device maxima
+                std::string lc, lg;
+                const double dc = sim->computeTimeStep(lc), dg = g.computeTimeStep(lg);
+                std::printf("GPUCMP %-44s dt cpu %.17g gpu %.17g (%s/%s) rel %.3e\n", ctx.c_str(), dc, dg, lc.c_str(),
+                            lg.c_str(), std::abs(dg - dc) / dc);
+                CHECK(lc == lg);
+                CHECK(std::abs(dg - dc) <= kTol * dc);
+            }
+        }
+    }
+}
+
+TEST_CASE("Loop modes and the CUDA graph give the same sums", "[fluid][gpu]") {
+    const Config cfg = deck3d();
+    auto sim = makeSim(cfg);
+    perturbFluid(sim->particles(), cfg.sph.dx, real(0.2), real(0.2), 5);
+    std::vector<Particles> out;
+    for (LoopMode mode : kModes) {
+        StepperOptions opt;
+        opt.loop = mode;
+        CudaFluidStepper g(cfg, sim->fluidParams(), opt);
+        g.upload(sim->particles());
+        g.evaluate();
+        Particles gp;
+        g.download(gp);
+        out.push_back(gp);
+    }
+    // the mappings run the same per-particle body (the queued one recomputes x_ij and r^2 with
+    // the same expressions); the compiler may contract differently per kernel, so compare to
+    // the tolerance and report whether the bits agree
+    for (int m = 1; m < 3; ++m) {
+        const std::string ctx = std::string("3d ") + modeName(kModes[m]) + " vs per-particle";
+        const Diff da = diffVector("a", out[m], out[0], &Particles::ax, &Particles::ay, &Particles::az, Only::Fluid);
+        const Diff dd = diffScalar("drho", out[m], out[0], &Particles::drho, Only::Fluid);
+        const Diff dp = diffScalar("p", out[m], out[0], &Particles::p);
+        for (const Diff& d : {da, dd, dp}) checkDiff(ctx, d, kTol);
+        std::printf("GPUCMP %-44s bitwise equal: a %s drho %s p %s\n", ctx.c_str(),
+                    sameBits(out[0].ax.data(), out[m].ax.data(), out[0].n_owned * sizeof(real)) ? "yes" : "no",
+                    sameBits(out[0].drho.data(), out[m].drho.data(), out[0].n_owned * sizeof(real)) ? "yes" : "no",
+                    sameBits(out[0].p.data(), out[m].p.data(), out[0].n_owned * sizeof(real)) ? "yes" : "no");
+    }
+
+    // graph replay against eager launches: the same kernels, so the same bits
+    std::vector<Particles> res;
+    for (bool graph : {false, true}) {
+        StepperOptions opt;
+        opt.use_graph = graph;
+        CudaFluidStepper g(cfg, sim->fluidParams(), opt);
+        g.upload(sim->particles());
+        g.evaluate();
+        std::string lim;
+        double dt = g.computeTimeStep(lim);
+        for (int s = 0; s < 10; ++s) {
+            const gpu::StepReport r = g.step(dt);
+            REQUIRE(r.ok());
+            dt = timeStepFromMaxima(cfg, sim->fluidParams(), std::sqrt(r.maxima.vmax2), std::sqrt(r.maxima.amax2), lim);
+        }
+        Particles gp;
+        g.download(gp);
+        res.push_back(gp);
+    }
+    CHECK(res[0].id == res[1].id);
+    CHECK(sameBits(res[0].x.data(), res[1].x.data(), res[0].n_owned * sizeof(real)));
+    CHECK(sameBits(res[0].vx.data(), res[1].vx.data(), res[0].n_owned * sizeof(real)));
+    CHECK(sameBits(res[0].rho.data(), res[1].rho.data(), res[0].n_owned * sizeof(real)));
+}
+
+TEST_CASE("A GPU step and 100 GPU steps match the CPU", "[fluid][gpu]") {
+    struct StepCase {
+        std::string name;
+        Config cfg;
+        int steps;
+    };
+    std::vector<StepCase> cases = {
+        {"2d dam break", deck2d(), 100},
+        {"3d spheric dx=0.04", deck3d(), 100},
+        {"2d summation+viscous", deck2d({"sph.density=summation", "materials.water.viscosity=0.05"}), 100},
+    };
+    for (StepCase& k : cases) {
+        for (bool fast : {false, true}) {
+            if (fast && AMALGAM_DOUBLE_PRECISION) continue;
+            auto sim = makeSim(k.cfg);
+            StepperOptions opt;
+            opt.fast_math = fast;
+            CudaFluidStepper g(k.cfg, sim->fluidParams(), opt);
+            g.upload(sim->particles());
+            g.evaluate();
+            double dt = sim->state().dt;
+            double dt_rel = 0;
+            const std::string base = k.name + (fast ? " fast" : "");
+            for (int s = 1; s <= k.steps; ++s) {
+                const double dt_cpu = sim->state().dt;
+                dt_rel = std::max(dt_rel, std::abs(dt - dt_cpu) / dt_cpu);
+                const gpu::StepReport r = g.step(dt);
+                sim->step();
+                REQUIRE(r.ok());
+                std::string lim;
+                dt = timeStepFromMaxima(k.cfg, sim->fluidParams(), std::sqrt(r.maxima.vmax2),
+                                        std::sqrt(r.maxima.amax2), lim);
+                if (s == 1 || s == 10 || s == k.steps) {
+                    Particles gp;
+                    g.download(gp);
+                    const std::string ctx = base + " step " + std::to_string(s);
+                    INFO(ctx);
+                    compareState(ctx, gp, sim->particles(), kTol, k.cfg.sph.dx);
+                }
+            }
+            std::printf("GPUCMP %-44s dt over %d steps: max rel diff %.3e, t = %.6g s\n", base.c_str(), k.steps, dt_rel,
+                        sim->state().time);
+            CHECK(dt_rel <= kTol);
+        }
+    }
+}
+
+TEST_CASE("GPU run-time checks name the first offending particle", "[fluid][gpu]") {
+    const Config cfg = deck2d();
+    auto sim = makeSim(cfg);
+    Particles p = sim->particles();
+    CudaFluidStepper g(cfg, sim->fluidParams());
+    g.upload(p);
+    CHECK(g.check().ok());
+    // find fluid slots to spoil (device order = host order until a rebuild)
+    std::vector<std::size_t> fluid;
+    for (std::size_t i = 0; i < p.n_owned; ++i)
+        if (p.kind[i] == kFluid) fluid.push_back(i);
+    REQUIRE(fluid.size() > 200);
+    const std::size_t s_rho = fluid[10], s_dom = fluid[30], s_nan1 = fluid[50], s_nan2 = fluid[100];
+    p.rho[s_rho] = real(2.0) * p.rho[s_rho];
+    p.x[s_dom] = cfg.domain.upper.x + real(1);
+    p.vy[s_nan1] = std::numeric_limits<real>::quiet_NaN();
+    p.ax[s_nan2] = std::numeric_limits<real>::infinity();
+    g.upload(p);
+    gpu::CheckResult r = g.check();
+    CHECK(r.failure == gpu::CheckFailure::NonFinite);
+    CHECK(r.id == p.id[s_nan1]);
+    CHECK(r.slot == s_nan1);
+    CHECK(r.first_id[0] == p.id[s_nan1]);
+    CHECK(r.first_id[1] == p.id[s_dom]);
+    CHECK(r.first_id[2] == p.id[s_rho]);
+    p.vy[s_nan1] = 0;
+    p.ax[s_nan2] = 0;
+    g.upload(p);
+    r = g.check();
+    CHECK(r.failure == gpu::CheckFailure::LeftDomain);
+    CHECK(r.id == p.id[s_dom]);
+    p.x[s_dom] = sim->particles().x[s_dom];
+    g.upload(p);
+    r = g.check();
+    CHECK(r.failure == gpu::CheckFailure::Density);
+    CHECK(r.id == p.id[s_rho]);
+}
+
+// Short run of every mode, for compute-sanitizer (tests/gpu.cmake runs it under memcheck).
+TEST_CASE("Short GPU run of every mode", "[fluid][gpu][memcheck]") {
+    for (const Config& cfg : {deck2d(), deck2d({"sph.density=summation", "materials.water.viscosity=0.05"})}) {
+        Simulation sim(cfg, comm());
+        sim.initialize();
+        for (LoopMode mode : kModes)
+            for (bool graph : {false, true}) {
+                StepperOptions opt;
+                opt.loop = mode;
+                opt.use_graph = graph;
+                opt.time_stages = true;
+                CudaFluidStepper g(cfg, sim.fluidParams(), opt);
+                g.upload(sim.particles());
+                g.evaluate();
+                std::string lim;
+                double dt = g.computeTimeStep(lim);
+                for (int s = 0; s < 3; ++s) {
+                    const gpu::StepReport r = g.step(dt);
+                    REQUIRE(r.ok());
+                    dt = g.computeTimeStep(lim);
+                }
+                const gpu::NeighborStats st = g.neighborStats();
+                CHECK(st.neighbors_per_particle > 10);
+                CHECK(st.candidates_per_particle > st.neighbors_per_particle);
+                Particles out;
+                g.download(out);
+                CHECK(out.n_owned == sim.particles().n_owned);
+            }
+    }
+}
