@@ -454,6 +454,7 @@ bool DomainComm::migrate(Particles& p, bool rebalance) {
             MPI_Isend(b.data(), static_cast<int>(b.size()), MPI_BYTE, r, 71, I.comm, &reqs.back());
             stats_.bytes_sent += static_cast<double>(b.size());
             stats_.messages += 1;
+            stats_.particles_migrated += static_cast<double>(o.size());
         }
         // compact the particles that stay (order kept), then append the arrivals
         if (keep.size() != n) {
@@ -641,5 +642,11 @@ bool DomainComm::isInterior(const Vec3& x, real radius) const {
 }
 
 int DomainComm::numNeighbors() const { return static_cast<int>(impl_->send_ranks.size()); }
+
+std::size_t DomainComm::sentGhostEntries() const {
+    std::size_t n = 0;
+    for (int r : impl_->send_ranks) n += impl_->send_slot[static_cast<std::size_t>(r)].size();
+    return n;
+}
 
 } // namespace amalgam

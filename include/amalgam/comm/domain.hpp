@@ -56,6 +56,7 @@ struct DomainStats {
     double bytes_sent{0};       //!< bytes sent to other ranks (all stages)
     double bytes_refresh{0};    //!< of which by ghost refreshes
     double messages{0};         //!< point-to-point messages sent
+    double particles_migrated{0}; //!< owned particles this rank sent to a new owner
     double time{0};             //!< wall seconds inside DomainComm (incl. waiting on others)
     double time_migrate{0}, time_ghosts{0}, time_refresh{0}, time_balance{0};
     long migrations{0}, ghost_rebuilds{0}, refreshes{0}, rebalances{0};
@@ -118,6 +119,8 @@ public:
     std::size_t numGhosts() const { return n_ghost_; }
     //! Number of ranks (other than this one) this rank sends ghosts to.
     int numNeighbors() const;
+    //! Ghost entries this rank sends to other ranks per refresh (periodic self-images excluded).
+    std::size_t sentGhostEntries() const;
 
     struct Impl;
 

@@ -1,0 +1,38 @@
+// Catch2 runner for the MPI tests (MFEM's punit_test_main pattern): MPI is initialised before
+// the session, and only rank 0 writes Catch's report; the other ranks' Catch::cout/cerr/clog
+// go to a null stream. Every test reduces its conditions over the ranks before asserting
+// (MPI_REQUIRE in mpi_test_util.hpp), so a failure on one rank never leaves the others
+// waiting in a collective.
+#define CATCH_CONFIG_RUNNER
+#define CATCH_CONFIG_NOSTDOUT
+#include <catch2/catch.hpp>
+#include <mpi.h>
+
+#include <iostream>
+#include <streambuf>
+
+namespace {
+struct NullBuffer : std::streambuf {
+    int overflow(int c) override { return c; }
+};
+NullBuffer null_buffer;
+std::ostream null_stream(&null_buffer);
+int world_rank = 0;
+} // namespace
+
+namespace Catch {
+std::ostream& cout() { return world_rank == 0 ? std::cout : null_stream; }
+std::ostream& cerr() { return world_rank == 0 ? std::cerr : null_stream; }
+std::ostream& clog() { return world_rank == 0 ? std::clog : null_stream; }
+} // namespace Catch
+
+int main(int argc, char** argv) {
+    MPI_Init(&argc, &argv);
+    MPI_Comm_rank(MPI_COMM_WORLD, &world_rank);
+    int result = Catch::Session().run(argc, argv);
+    // every rank must agree on the exit code: a test that failed anywhere failed everywhere
+    int worst = 0;
+    MPI_Allreduce(&result, &worst, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    MPI_Finalize();
+    return worst;
+}

@@ -1,0 +1,123 @@
+// Decomposition invariance: whole runs on all ranks of the test give, particle by particle
+// (sorted by global id), the same state as a run on one rank done inside the same test (rank 0
+// alone, on a communicator of its own). The neighbour index orders every particle's sum by
+// (cell, global id) over owned and ghost particles together, the decision to migrate is a
+// global one, and every per-particle update is local, so the two runs are bitwise identical.
+#include "mpi_test_util.hpp"
+
+#include <amalgam/comm/communicator.hpp>
+#include <amalgam/solver/simulation.hpp>
+
+#include <chrono>
+#include <thread>
+
+using namespace amalgam;
+using namespace amalgam::mpitest;
+
+namespace {
+
+//! Ranks other than rank 0 wait here (sleeping, so rank 0 gets the cores) until rank 0 arrives.
+void waitForRoot() {
+    MPI_Request req;
+    MPI_Ibarrier(MPI_COMM_WORLD, &req);
+    int done = 0;
+    while (!done) {
+        MPI_Test(&req, &done, MPI_STATUS_IGNORE);
+        if (!done) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+}
+
+struct RunResult {
+    Snapshot snap;
+    long steps{0};
+    double migrated{0};   //!< particles sent to a new owner, all ranks
+    long rebalances{0};
+    long redistributions{0};
+};
+
+//! The deck on every rank of the world, to time t.
+RunResult runAll(const Config& cfg, double t) {
+    Communicator comm;
+    Simulation sim(cfg, comm);
+    sim.initialize();
+    sim.advance(t);
+    RunResult r;
+    r.steps = sim.state().step;
+    r.migrated = comm.sum(sim.domain().stats().particles_migrated);
+    r.rebalances = sim.domain().stats().rebalances;
+    r.redistributions = sim.redistributions();
+    r.snap = gather(sim.particles());
+    return r;
+}
+
+//! The same deck on rank 0 alone (a communicator of size 1), to time t.
+RunResult runSerial(const Config& cfg, double t) {
+    Communicator world;
+    auto solo = world.split(world.rank() == 0 ? 0 : 1);
+    RunResult r;
+    Particles none;
+    if (world.rank() == 0) {
+        Simulation sim(cfg, *solo);
+        sim.initialize();
+        sim.advance(t);
+        r.steps = sim.state().step;
+        waitForRoot();
+        r.snap = gather(sim.particles());
+    } else {
+        waitForRoot();
+        r.snap = gather(none);
+    }
+    return r;
+}
+
+} // namespace
+
+TEST_CASE("2D dam break: the same particles, bitwise, on any number of ranks", "[mpi][fluid]") {
+    // dx 0.05 (1086 particles), to t = 0.3 s: about 1200 steps, the surge runs 1.2 m along the bed
+    const Config cfg = loadCase("01_dambreak_2d/dambreak_2d.yaml", "invariance_dambreak_2d", {"sph.dx=0.05"});
+    const double t = 0.3;
+    const RunResult par = runAll(cfg, t);
+    const RunResult ser = runSerial(cfg, t);
+    Diff d;
+    if (worldRank() == 0) d = compare(par.snap, ser.snap);
+    INFO(worldSize() << " ranks vs 1: " << par.steps << " steps, " << par.redistributions << " redistributions, "
+                     << par.rebalances << " rebalances, " << par.migrated << " particle migrations; " << d.text());
+    MPI_REQUIRE(rootSays(par.snap.size() == 1086 || worldRank() != 0));
+    MPI_REQUIRE(rootSays(d.same_ids || worldRank() != 0));
+    MPI_CHECK(rootSays(par.steps == ser.steps || worldRank() != 0));
+    // tolerance: none. Every particle's neighbour sum runs in the same (cell, id) order at any
+    // rank count, so not one bit differs.
+    MPI_CHECK(rootSays(d.bitwise || worldRank() != 0));
+    if (worldSize() > 1) MPI_CHECK(par.migrated > 100); // particles did change owner
+}
+
+TEST_CASE("3D periodic shear: the same particles, bitwise, while they cross subdomains many times",
+          "[mpi][fluid]") {
+    // 16^3 = 4096 particles in a fully periodic box; the two halves slide past each other at
+    // +-2 m/s (and drift in y, z), so the shear layer rolls up and particles cross the
+    // subdomains (and the periodic faces) again and again
+    const std::string deck = R"(
+domain: {dim: 3, lower: [0, 0, 0], upper: [0.4, 0.4, 0.4], periodic: [true, true, true]}
+materials: {water: {rest_density: 1000, sound_speed: 30, viscosity: 1.0e-3}}
+bodies:
+  - {name: upper, kind: fluid, material: water, shape: {box: {lower: [0, 0, 0.2], upper: [0.4, 0.4, 0.4]}}, velocity: [2, 1, 0.5]}
+  - {name: lower, kind: fluid, material: water, shape: {box: {lower: [0, 0, 0], upper: [0.4, 0.4, 0.2]}}, velocity: [-2, 1, 0.5]}
+sph: {dx: 0.025, h_factor: 1.3, density: continuity}
+time: {end: 1}
+)";
+    const Config cfg = loadText(deck, "invariance_shear_3d");
+    const double t = 0.15; // about 600 steps
+    const RunResult par = runAll(cfg, t);
+    const RunResult ser = runSerial(cfg, t);
+    Diff d;
+    if (worldRank() == 0) d = compare(par.snap, ser.snap);
+    INFO(worldSize() << " ranks vs 1: " << par.steps << " steps, " << par.redistributions << " redistributions, "
+                     << par.migrated << " particle migrations; " << d.text());
+    MPI_REQUIRE(rootSays(par.snap.size() == 4096 || worldRank() != 0));
+    MPI_REQUIRE(rootSays(d.same_ids || worldRank() != 0));
+    MPI_CHECK(rootSays(par.steps == ser.steps || worldRank() != 0));
+    MPI_CHECK(rootSays(d.bitwise || worldRank() != 0));
+    // "many times": on average every particle changed owner at least once (2 ranks: one cut
+    // plane and its periodic twin; 4 ranks: about twice)
+    if (worldSize() > 1) MPI_CHECK(par.migrated > 4096);
+}
