@@ -7,33 +7,49 @@
 namespace amalgam {
 namespace {
 
-// Visits every lattice point with the index of the body that claims it (or -1).
-void forEachLatticePoint(const Config& cfg, const std::function<void(const Vec3&, int)>& f) {
+// Lattice size along each axis.
+void latticeSize(const Config& cfg, int n[3]) {
+    n[0] = n[1] = n[2] = 1;
+    for (int d = 0; d < cfg.domain.dim; ++d)
+        n[d] = static_cast<int>(std::floor((cfg.domain.upper[d] - cfg.domain.lower[d]) / cfg.sph.dx + real(1e-9)));
+}
+
+// Visits the lattice points of rows [row_begin, row_end) (a row is one (j, k) pair, rows in
+// k-major order, so rows in order visit points in lattice order) with the index of the body
+// that claims each (or -1).
+void forEachLatticePoint(const Config& cfg, long row_begin, long row_end,
+                         const std::function<void(const Vec3&, int)>& f) {
     const int dim = cfg.domain.dim;
     const real dx = cfg.sph.dx;
-    int n[3] = {1, 1, 1};
-    for (int d = 0; d < dim; ++d)
-        n[d] = static_cast<int>(std::floor((cfg.domain.upper[d] - cfg.domain.lower[d]) / dx + real(1e-9)));
-    for (int k = 0; k < n[2]; ++k)
-        for (int j = 0; j < n[1]; ++j)
-            for (int i = 0; i < n[0]; ++i) {
-                Vec3 x{cfg.domain.lower.x + (i + real(0.5)) * dx, cfg.domain.lower.y + (j + real(0.5)) * dx,
-                       dim == 3 ? cfg.domain.lower.z + (k + real(0.5)) * dx : real(0)};
-                int owner = -1;
-                for (std::size_t b = 0; b < cfg.bodies.size(); ++b)
-                    if (cfg.bodies[b].shape.contains(x, dim)) {
-                        owner = static_cast<int>(b);
-                        break;
-                    }
-                f(x, owner);
-            }
+    int n[3];
+    latticeSize(cfg, n);
+    for (long row = row_begin; row < row_end; ++row) {
+        const int j = static_cast<int>(row % n[1]), k = static_cast<int>(row / n[1]);
+        for (int i = 0; i < n[0]; ++i) {
+            Vec3 x{cfg.domain.lower.x + (i + real(0.5)) * dx, cfg.domain.lower.y + (j + real(0.5)) * dx,
+                   dim == 3 ? cfg.domain.lower.z + (k + real(0.5)) * dx : real(0)};
+            int owner = -1;
+            for (std::size_t b = 0; b < cfg.bodies.size(); ++b)
+                if (cfg.bodies[b].shape.contains(x, dim)) {
+                    owner = static_cast<int>(b);
+                    break;
+                }
+            f(x, owner);
+        }
+    }
+}
+
+long latticeRows(const Config& cfg) {
+    int n[3];
+    latticeSize(cfg, n);
+    return static_cast<long>(n[1]) * n[2];
 }
 
 } // namespace
 
 std::vector<std::size_t> countBodyParticles(const Config& cfg) {
     std::vector<std::size_t> count(cfg.bodies.size(), 0);
-    forEachLatticePoint(cfg, [&](const Vec3&, int b) {
+    forEachLatticePoint(cfg, 0, latticeRows(cfg), [&](const Vec3&, int b) {
         if (b >= 0) ++count[b];
     });
     return count;
@@ -42,20 +58,22 @@ std::vector<std::size_t> countBodyParticles(const Config& cfg) {
 void buildScene(const Config& cfg, const Communicator& comm, Particles& p) {
     const int dim = cfg.domain.dim;
     const real vol = dim == 2 ? cfg.sph.dx * cfg.sph.dx : cfg.sph.dx * cfg.sph.dx * cfg.sph.dx;
-    std::int64_t total = 0;
-    forEachLatticePoint(cfg, [&](const Vec3&, int b) { total += b >= 0 ? 1 : 0; });
-    const std::int64_t per = total / comm.size(), extra = total % comm.size();
-    const std::int64_t first = comm.rank() * per + std::min<std::int64_t>(comm.rank(), extra);
-    const std::int64_t mine = per + (comm.rank() < extra ? 1 : 0);
+    // each rank samples a contiguous block of lattice rows; ids follow lattice order, so a rank's
+    // first id is the number of particles in the rows before its block
+    const long rows = latticeRows(cfg), P = comm.size(), r = comm.rank();
+    const long row_begin = r * (rows / P) + std::min(r, rows % P);
+    const long row_end = row_begin + rows / P + (r < rows % P ? 1 : 0);
+    std::int64_t mine = 0;
+    forEachLatticePoint(cfg, row_begin, row_end, [&](const Vec3&, int b) { mine += b >= 0 ? 1 : 0; });
+    const std::int64_t first = comm.exclusiveScan(mine);
     p.setOwned(static_cast<std::size_t>(mine));
 
     const real gn = norm(cfg.gravity);
-    std::int64_t id = 0;
+    std::int64_t id = first;
     std::size_t k = 0;
-    forEachLatticePoint(cfg, [&](const Vec3& x, int b) {
+    forEachLatticePoint(cfg, row_begin, row_end, [&](const Vec3& x, int b) {
         if (b < 0) return;
         const std::int64_t my_id = id++;
-        if (my_id < first || my_id >= first + mine) return;
         const BodyConfig& body = cfg.bodies[b];
         const MaterialConfig& mat = cfg.materials[body.material];
         const TaitEos eos(mat.rest_density, mat.sound_speed, mat.gamma);
