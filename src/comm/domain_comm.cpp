@@ -232,7 +232,26 @@ DomainComm::~DomainComm() {
 
 int DomainComm::ownerOf(const Vec3& x) const { return impl_->owner(x); }
 
+double DomainComm::weightOf(const Particles& p, std::size_t i) const {
+    if (p.kind.size() <= i) return 1.0;
+    const int k = p.kind[i];
+    return k >= 0 && k < static_cast<int>(opt_.kind_weight.size()) ? opt_.kind_weight[static_cast<std::size_t>(k)] : 1.0;
+}
+
+double DomainComm::load(const Particles& p) const {
+    double w = 0;
+    for (std::size_t i = 0; i < p.n_owned; ++i) w += weightOf(p, i);
+    return w;
+}
+
 double DomainComm::imbalance(const Particles& p) const {
+    const double w = load(p);
+    const double mx = comm_.max(w);
+    const double mean = comm_.sum(w) / comm_.size();
+    return mean > 0 ? mx / mean : 1.0;
+}
+
+double DomainComm::particleImbalance(const Particles& p) const {
     const std::int64_t n = static_cast<std::int64_t>(p.n_owned);
     const double mx = static_cast<double>(comm_.max(n));
     const double mean = static_cast<double>(comm_.sum(n)) / comm_.size();
@@ -266,6 +285,8 @@ void DomainComm::decompose(const Particles& p) {
         pos[3 * i] = x.x; pos[3 * i + 1] = x.y; pos[3 * i + 2] = x.z;
     }
     std::vector<int> region_of(n, 0); // index into `level`
+    std::vector<double> wgt(n);
+    for (std::size_t i = 0; i < n; ++i) wgt[i] = weightOf(p, i);
 
     for (;;) {
         // leaves of this level
@@ -289,22 +310,22 @@ void DomainComm::decompose(const Particles& p) {
                 bb[6 * k + d] = std::numeric_limits<double>::max();         // min
                 bb[6 * k + 3 + d] = std::numeric_limits<double>::max();     // -max
             }
-        std::vector<std::int64_t> cnt(ns, 0), cntg(ns, 0);
+        std::vector<double> cnt(ns, 0), cntg(ns, 0); // weighted particle counts
         for (std::size_t i = 0; i < n; ++i) {
             if (region_of[i] < 0) continue;
             const int s = split_index[static_cast<std::size_t>(region_of[i])];
             if (s < 0) continue;
-            ++cnt[static_cast<std::size_t>(s)];
+            cnt[static_cast<std::size_t>(s)] += wgt[i];
             for (int d = 0; d < 3; ++d) {
                 bb[6 * s + d] = std::min(bb[6 * s + d], double(pos[3 * i + d]));
                 bb[6 * s + 3 + d] = std::min(bb[6 * s + 3 + d], -double(pos[3 * i + d]));
             }
         }
         MPI_Allreduce(bb.data(), bbg.data(), static_cast<int>(bb.size()), MPI_DOUBLE, MPI_MIN, I.comm);
-        MPI_Allreduce(cnt.data(), cntg.data(), static_cast<int>(ns), MPI_INT64_T, MPI_SUM, I.comm);
+        MPI_Allreduce(cnt.data(), cntg.data(), static_cast<int>(ns), MPI_DOUBLE, MPI_SUM, I.comm);
         std::vector<int> axis(ns, 0);
         std::vector<double> lo(ns), hi(ns), target(ns);
-        std::vector<std::int64_t> nlo(ns, 0), nhi(ns, 0);
+        std::vector<double> nlo(ns, 0), nhi(ns, 0);
         std::vector<char> done(ns, 0);
         std::vector<double> tol(ns, 0);
         for (std::size_t k = 0; k < ns; ++k) {
@@ -318,7 +339,7 @@ void DomainComm::decompose(const Particles& p) {
                 if (ext > best) { best = ext; axis[k] = d; }
             }
             const int a = axis[k];
-            target[k] = double(cntg[k]) * nl / (R.r1 - R.r0);
+            target[k] = cntg[k] * nl / (R.r1 - R.r0);
             if (!has || best <= 0) {
                 // no particles (or all at one point): cut the box in proportion to the ranks
                 const double blo = axisOf(R.box.lo, a), bhi = axisOf(R.box.hi, a);
@@ -348,14 +369,14 @@ void DomainComm::decompose(const Particles& p) {
                 const int s = split_index[static_cast<std::size_t>(region_of[i])];
                 if (s < 0 || done[static_cast<std::size_t>(s)]) continue;
                 if (pos[3 * i + axis[static_cast<std::size_t>(s)]] < mid[static_cast<std::size_t>(s)])
-                    ++cnt[static_cast<std::size_t>(s)];
+                    cnt[static_cast<std::size_t>(s)] += wgt[i];
             }
-            MPI_Allreduce(cnt.data(), cntg.data(), static_cast<int>(ns), MPI_INT64_T, MPI_SUM, I.comm);
+            MPI_Allreduce(cnt.data(), cntg.data(), static_cast<int>(ns), MPI_DOUBLE, MPI_SUM, I.comm);
             for (std::size_t k = 0; k < ns; ++k) {
                 if (done[k]) continue;
-                if (double(cntg[k]) < target[k]) { lo[k] = mid[k]; nlo[k] = cntg[k]; }
+                if (cntg[k] < target[k]) { lo[k] = mid[k]; nlo[k] = cntg[k]; }
                 else { hi[k] = mid[k]; nhi[k] = cntg[k]; }
-                if (double(nhi[k]) == target[k]) done[k] = 1;
+                if (nhi[k] == target[k]) done[k] = 1;
             }
         }
         // children: region k of `split` becomes regions 2k (below the cut) and 2k + 1
@@ -363,7 +384,7 @@ void DomainComm::decompose(const Particles& p) {
         for (std::size_t k = 0; k < ns; ++k) {
             const Region& R = split[k];
             const int a = axis[k];
-            const double cut = (target[k] - double(nlo[k]) <= double(nhi[k]) - target[k]) ? lo[k] : hi[k];
+            const double cut = (target[k] - nlo[k] <= nhi[k] - target[k]) ? lo[k] : hi[k];
             const int nl = (R.r1 - R.r0) / 2;
             const int left = static_cast<int>(I.tree.size()), right = left + 1;
             I.tree.push_back(Impl::Node{});

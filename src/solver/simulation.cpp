@@ -70,6 +70,9 @@ Simulation::Simulation(const Config& cfg, const Communicator& comm) : cfg_(cfg),
     dopt.periodic = cfg_.domain.periodic;
     dopt.ghost_width = support + skin_;
     dopt.rebalance_factor = cfg_.parallel.rebalance_factor;
+    // balance the work, not the particle count: a wall particle's one neighbour loop costs a
+    // small part of a fluid particle's (measured 6-11 % in the 3D dam break, 20 % in 2D)
+    dopt.kind_weight = {1.0, kWallCostWeight, 1.0, 1.0};
     dom_ = std::make_unique<DomainComm>(comm_, dopt);
     writer_ = std::make_unique<ParticleWriter>(cfg_, comm_);
 }
@@ -125,6 +128,7 @@ void Simulation::redistributeWith(real skin) {
     zref_.assign(p_.z.begin(), p_.z.begin() + static_cast<long>(n));
     ++redistributions_;
     balance_ = dom_->imbalance(p_);
+    particle_balance_ = dom_->particleImbalance(p_);
     t_.domain += now() - t0;
 }
 
@@ -460,6 +464,7 @@ ParallelSummary Simulation::parallelSummary() const {
     ParallelSummary s;
     s.ranks = comm_.size();
     s.balance = dom_->imbalance(p_);
+    s.particle_balance = dom_->particleImbalance(p_);
     const double steps = static_cast<double>(std::max<long>(1, steps_this_run_));
     const double tsum = comm_.sum(step_time_);
     s.comm_share = tsum > 0 ? comm_.sum(step_comm_) / tsum : 0;
@@ -506,9 +511,9 @@ void Simulation::progress(bool force) {
     // load balance from the last redistribution; communication share of this rank's step time
     const double share = step_time_ > 0 ? step_comm_ / step_time_ : 0;
     if (comm_.isRoot())
-        std::printf("step %8ld  t %.5e s  dt %.3e s (%s)  %.3e particle-steps/s  balance %.2f  comm %.0f%%  "
-                    "elapsed %s  left %s\n",
-                    st_.step, st_.time, st_.dt, limiter_.c_str(), rate, balance_, 100 * share,
+        std::printf("step %8ld  t %.5e s  dt %.3e s (%s)  %.3e particle-steps/s  balance %.2f (particles %.2f)  "
+                    "comm %.0f%%  elapsed %s  left %s\n",
+                    st_.step, st_.time, st_.dt, limiter_.c_str(), rate, balance_, particle_balance_, 100 * share,
                     fmtDuration(elapsed).c_str(), fmtDuration(eta).c_str());
     std::fflush(stdout);
 }
@@ -595,10 +600,10 @@ int Simulation::run() {
         std::printf("amalgam: time split [s]: grid %.2f  density %.2f  walls %.2f  forces %.2f  integrate %.2f  "
                     "checks %.2f  output %.2f\n",
                     t_.grid, t_.density, t_.wall, t_.forces, t_.integrate, t_.checks, t_.output);
-        std::printf("amalgam: parallel: %d ranks  step %.4e s  balance %.3f  comm %.1f%%  sent %.4e bytes/step/rank "
-                    "(refresh %.4e)  ghosts %.0f/rank  redistributions %ld  rebalances %ld  "
+        std::printf("amalgam: parallel: %d ranks  step %.4e s  balance %.3f  particles %.3f  comm %.1f%%  "
+                    "sent %.4e bytes/step/rank (refresh %.4e)  ghosts %.0f/rank  redistributions %ld  rebalances %ld  "
                     "[s: domain %.2f  halo %.2f  reduce %.2f]\n",
-                    ps.ranks, ps.step_seconds, ps.balance, 100 * ps.comm_share, ps.bytes_per_step,
+                    ps.ranks, ps.step_seconds, ps.balance, ps.particle_balance, 100 * ps.comm_share, ps.bytes_per_step,
                     ps.refresh_bytes_per_step, ps.ghosts_per_rank, ps.redistributions, ps.rebalances, t_.domain,
                     t_.halo, t_.reduce);
     }

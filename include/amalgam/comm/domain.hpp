@@ -3,7 +3,8 @@
 //! \brief Domain decomposition and halo exchange: the one owner of particle communication.
 //!
 //! The domain is cut into one axis-aligned box per rank by recursive coordinate bisection
-//! (RCB) weighted by particle count; a particle is owned by the rank whose box contains it.
+//! (RCB) weighted by particle count (each kind of particle with its relative cost,
+//! DomainOptions::kind_weight); a particle is owned by the rank whose box contains it.
 //! `DomainComm` owns the plans and buffers and offers three stages, named for what they do
 //! (the HOOMD scheme):
 //!
@@ -48,7 +49,11 @@ struct DomainOptions {
     Vec3 lower{}, upper{};                       //!< the domain
     std::array<bool, 3> periodic{false, false, false}; //!< per axis
     real ghost_width{0};          //!< halo width: kernel support + skin [m]
-    double rebalance_factor{1.1}; //!< rebalance when max/mean owned particles exceeds this
+    double rebalance_factor{1.1}; //!< rebalance when max/mean load per rank exceeds this
+    //! Relative cost of one particle of each ParticleKind (fluid, boundary, solid, fixed solid):
+    //! the bisection balances, and the rebalance test measures, the sum of these weights per
+    //! rank. All 1: plain particle counts.
+    std::array<double, 4> kind_weight{1.0, 1.0, 1.0, 1.0};
 };
 
 //! Communication counters (this rank, since construction).
@@ -83,8 +88,12 @@ public:
     const Box& myBox() const { return boxes_[static_cast<std::size_t>(comm_.rank())]; }
     //! The rank whose box contains x (x already wrapped on periodic axes).
     int ownerOf(const Vec3& x) const;
-    //! max / mean of owned particles per rank (collective).
+    //! max / mean over ranks of the load (owned particles weighted by kind_weight; collective).
     double imbalance(const Particles& p) const;
+    //! max / mean of owned particles per rank, unweighted (collective).
+    double particleImbalance(const Particles& p) const;
+    //! This rank's load: the sum of its owned particles' weights.
+    double load(const Particles& p) const;
 
     // ---- stage 1: migration
     //! Wraps periodic coordinates, sends owned particles outside the rank's box to their
@@ -125,6 +134,7 @@ public:
     struct Impl;
 
 private:
+    double weightOf(const Particles& p, std::size_t i) const;
     const Communicator& comm_;
     DomainOptions opt_;
     std::vector<Box> boxes_;

@@ -60,10 +60,14 @@ constexpr unsigned kWallGhostReads = kGroupPosition | kGroupDensity | kGroupPres
 constexpr unsigned kForceGhostReads = kGroupPosition | kGroupVelocity | kGroupDensity | kGroupPressure |
                                       kGroupMass | kGroupStatic | kGroupWallVelocity;
 
+//! Cost of a wall particle relative to a fluid particle, for the load balance.
+constexpr double kWallCostWeight = 0.15;
+
 //! Parallel figures of a run so far (collective to compute).
 struct ParallelSummary {
     int ranks{1};
-    double balance{1};          //!< max/mean owned particles per rank now
+    double balance{1};          //!< max/mean work per rank now (walls weighted kWallCostWeight)
+    double particle_balance{1}; //!< max/mean owned particles per rank now
     double comm_share{0};       //!< time in DomainComm and reductions / step time, mean over ranks
     double bytes_per_step{0};   //!< bytes sent per step per rank (mean over ranks)
     double refresh_bytes_per_step{0}; //!< of which by ghost refreshes
@@ -152,7 +156,7 @@ private:
     double max_disp_{0};
     double step_time_{0}, step_comm_{0}, step_bytes_{0}, step_rbytes_{0};
     long redistributions_{0};
-    double balance_{1};
+    double balance_{1}, particle_balance_{1};
     StepTimings t_;
     std::string limiter_;
     double wall_start_{0}, last_progress_{0}, last_checkpoint_wall_{0}, run_start_time_{0};
