@@ -375,6 +375,7 @@ void Simulation::fail(const std::string& msg) {
 void Simulation::step() {
     const double step_t0 = now();
     const double comm_t0 = dom_->stats().time + t_.reduce;
+    const double refresh_t0 = dom_->stats().time_refresh;
     const double bytes0 = dom_->stats().bytes_sent, rbytes0 = dom_->stats().bytes_refresh;
     const double dt = st_.dt;
     const real hdt = real(0.5) * dt;
@@ -456,6 +457,7 @@ void Simulation::step() {
     limiter_ = lim;
     step_time_ += now() - step_t0;
     step_comm_ += dom_->stats().time + t_.reduce - comm_t0;
+    step_refresh_ += dom_->stats().time_refresh - refresh_t0;
     step_bytes_ += dom_->stats().bytes_sent - bytes0;
     step_rbytes_ += dom_->stats().bytes_refresh - rbytes0;
 }
@@ -468,6 +470,7 @@ ParallelSummary Simulation::parallelSummary() const {
     const double steps = static_cast<double>(std::max<long>(1, steps_this_run_));
     const double tsum = comm_.sum(step_time_);
     s.comm_share = tsum > 0 ? comm_.sum(step_comm_) / tsum : 0;
+    s.refresh_share = tsum > 0 ? comm_.sum(step_refresh_) / tsum : 0;
     s.bytes_per_step = comm_.sum(step_bytes_) / steps / s.ranks;
     s.refresh_bytes_per_step = comm_.sum(step_rbytes_) / steps / s.ranks;
     s.ghosts_per_rank = static_cast<double>(comm_.sum(static_cast<std::int64_t>(p_.n_ghost))) / s.ranks;
@@ -601,9 +604,10 @@ int Simulation::run() {
                     "checks %.2f  output %.2f\n",
                     t_.grid, t_.density, t_.wall, t_.forces, t_.integrate, t_.checks, t_.output);
         std::printf("amalgam: parallel: %d ranks  step %.4e s  balance %.3f  particles %.3f  comm %.1f%%  "
-                    "sent %.4e bytes/step/rank (refresh %.4e)  ghosts %.0f/rank  redistributions %ld  rebalances %ld  "
-                    "[s: domain %.2f  halo %.2f  reduce %.2f]\n",
-                    ps.ranks, ps.step_seconds, ps.balance, ps.particle_balance, 100 * ps.comm_share, ps.bytes_per_step,
+                    "refresh %.1f%%  sent %.4e bytes/step/rank (refresh %.4e)  ghosts %.0f/rank  redistributions %ld  "
+                    "rebalances %ld  [s: domain %.2f  halo %.2f  reduce %.2f]\n",
+                    ps.ranks, ps.step_seconds, ps.balance, ps.particle_balance, 100 * ps.comm_share,
+                    100 * ps.refresh_share, ps.bytes_per_step,
                     ps.refresh_bytes_per_step, ps.ghosts_per_rank, ps.redistributions, ps.rebalances, t_.domain,
                     t_.halo, t_.reduce);
     }

@@ -69,6 +69,7 @@ struct ParallelSummary {
     double balance{1};          //!< max/mean work per rank now (walls weighted kWallCostWeight)
     double particle_balance{1}; //!< max/mean owned particles per rank now
     double comm_share{0};       //!< time in DomainComm and reductions / step time, mean over ranks
+    double refresh_share{0};    //!< of which in ghost refreshes (what overlap could hide at most)
     double bytes_per_step{0};   //!< bytes sent per step per rank (mean over ranks)
     double refresh_bytes_per_step{0}; //!< of which by ghost refreshes
     double ghosts_per_rank{0};  //!< mean ghosts per rank now
@@ -154,7 +155,7 @@ private:
     std::vector<real> xref_, yref_, zref_;     //!< owned positions at the last ghost rebuild
     real skin_{0}, skin_used_{0};
     double max_disp_{0};
-    double step_time_{0}, step_comm_{0}, step_bytes_{0}, step_rbytes_{0};
+    double step_time_{0}, step_comm_{0}, step_refresh_{0}, step_bytes_{0}, step_rbytes_{0};
     long redistributions_{0};
     double balance_{1}, particle_balance_{1};
     StepTimings t_;
