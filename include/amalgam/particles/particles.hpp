@@ -22,7 +22,12 @@
 namespace amalgam {
 
 //! Particle kinds.
-enum ParticleKind : std::int32_t { kFluid = 0, kBoundary = 1 };
+enum ParticleKind : std::int32_t {
+    kFluid = 0,      //!< moves; pressure, viscosity
+    kBoundary = 1,   //!< wall particle at rest; state extrapolated from its neighbours (Adami)
+    kSolid = 2,      //!< moves; carries deviatoric stress (elastoplastic solid, sand)
+    kFixedSolid = 3, //!< solid held at rest (a clamp); carries stress, never moves
+};
 
 //! Ghost-refresh groups: each stage names the groups its neighbour sums read.
 enum FieldGroup : unsigned {
@@ -35,6 +40,7 @@ enum FieldGroup : unsigned {
     kGroupAccel = 1u << 5,     //!< ax, ay, az, drho (owned only; never refreshed)
     kGroupMass = 1u << 6,      //!< m (wall particles' mass follows their density every step)
     kGroupWallVelocity = 1u << 7, //!< wvx, wvy, wvz: wall no-slip velocity (set by the wall stage)
+    kGroupStress = 1u << 10,   //!< sxx..szz deviatoric stress, artificial stress (solid module)
     kGroupAll = ~0u,
 };
 
@@ -71,9 +77,46 @@ public:
     std::vector<std::int32_t> kind;     //!< ParticleKind
     std::vector<std::int32_t> material; //!< material index
 
+    //! Elastoplastic solid module: allocated (listed in the tables) only when enabled.
+    bool solid_enabled{false};
+    std::vector<real> sxx, sxy, sxz, syy, syz, szz;       //!< deviatoric stress [Pa]
+    std::vector<real> dsxx, dsxy, dsxz, dsyy, dsyz, dszz; //!< its rate [Pa/s]
+    std::vector<real> rxx, rxy, rxz, ryy, ryz, rzz;       //!< artificial stress R [m^5/(kg s^2)], scratch
+    std::vector<real> eps_p;                              //!< accumulated plastic strain [-]
+    std::vector<std::int32_t> yielded;                    //!< 1 where the last step yielded
+
     std::size_t size() const { return n_owned + n_ghost; }
 
     std::vector<RealFieldInfo> realFields() {
+        std::vector<RealFieldInfo> f = coreRealFields();
+        if (solid_enabled) {
+            const RealFieldInfo solid[] = {
+                {"sxx", "Pa", "deviatoric stress xx", kGroupStress, &sxx},
+                {"sxy", "Pa", "deviatoric stress xy", kGroupStress, &sxy},
+                {"sxz", "Pa", "deviatoric stress xz", kGroupStress, &sxz},
+                {"syy", "Pa", "deviatoric stress yy", kGroupStress, &syy},
+                {"syz", "Pa", "deviatoric stress yz", kGroupStress, &syz},
+                {"szz", "Pa", "deviatoric stress zz", kGroupStress, &szz},
+                {"dsxx", "Pa/s", "deviatoric stress rate xx", kGroupAccel, &dsxx},
+                {"dsxy", "Pa/s", "deviatoric stress rate xy", kGroupAccel, &dsxy},
+                {"dsxz", "Pa/s", "deviatoric stress rate xz", kGroupAccel, &dsxz},
+                {"dsyy", "Pa/s", "deviatoric stress rate yy", kGroupAccel, &dsyy},
+                {"dsyz", "Pa/s", "deviatoric stress rate yz", kGroupAccel, &dsyz},
+                {"dszz", "Pa/s", "deviatoric stress rate zz", kGroupAccel, &dszz},
+                {"rxx", "m^5/(kg s^2)", "artificial stress xx", kGroupStress, &rxx},
+                {"rxy", "m^5/(kg s^2)", "artificial stress xy", kGroupStress, &rxy},
+                {"rxz", "m^5/(kg s^2)", "artificial stress xz", kGroupStress, &rxz},
+                {"ryy", "m^5/(kg s^2)", "artificial stress yy", kGroupStress, &ryy},
+                {"ryz", "m^5/(kg s^2)", "artificial stress yz", kGroupStress, &ryz},
+                {"rzz", "m^5/(kg s^2)", "artificial stress zz", kGroupStress, &rzz},
+                {"eps_p", "1", "accumulated plastic strain (von Mises equivalent)", kGroupAccel, &eps_p},
+            };
+            f.insert(f.end(), std::begin(solid), std::end(solid));
+        }
+        return f;
+    }
+
+    std::vector<RealFieldInfo> coreRealFields() {
         return {
             {"x", "m", "position x", kGroupPosition, &x},
             {"y", "m", "position y", kGroupPosition, &y},
@@ -94,11 +137,13 @@ public:
         };
     }
     std::vector<IntFieldInfo> intFields() {
-        return {
+        std::vector<IntFieldInfo> f = {
             {"id", "global particle id", kGroupStatic, nullptr, &id},
-            {"kind", "particle kind: 0 fluid, 1 boundary", kGroupStatic, &kind, nullptr},
+            {"kind", "particle kind: 0 fluid, 1 boundary, 2 solid, 3 fixed solid", kGroupStatic, &kind, nullptr},
             {"material", "material index (deck order)", kGroupStatic, &material, nullptr},
         };
+        if (solid_enabled) f.push_back({"yielded", "1 where the solid yielded in the last step", kGroupAccel, &yielded, nullptr});
+        return f;
     }
 
     //! Resize every allocated field to `n` slots (drops ghosts).
