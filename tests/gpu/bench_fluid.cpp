@@ -206,7 +206,9 @@ int main(int argc, char** argv) {
                     ceil.copy_bytes_per_s * 1e-9, ceil.fp32_flops * 1e-12, ceil.fp64_flops * 1e-12);
     }
     const double fma_rate = AMALGAM_DOUBLE_PRECISION ? ceil.fp64_flops : ceil.fp32_flops;
-    const std::string deck = std::string(AMALGAM_SOURCE_DIR) + "/inputs/03_dambreak_3d_spheric/dambreak_3d.yaml";
+    const char* src_env = std::getenv("AMALGAM_SOURCE_DIR");
+    const std::string src = src_env && *src_env ? src_env : AMALGAM_SOURCE_DIR;
+    const std::string deck = src + "/inputs/03_dambreak_3d_spheric/dambreak_3d.yaml";
     std::vector<Result> all;
     for (double dx : dxs) {
         auto ov = gputest::sphericOverrides(dx, layers);
@@ -256,7 +258,7 @@ int main(int argc, char** argv) {
             std::vector<std::string> ov;
         };
         std::vector<Small> smalls = {
-            {"2d dam break dx=0.025", std::string(AMALGAM_SOURCE_DIR) + "/inputs/01_dambreak_2d/dambreak_2d.yaml",
+            {"2d dam break dx=0.025", src + "/inputs/01_dambreak_2d/dambreak_2d.yaml",
              {"output.dir=/tmp/amalgam_bench_output"}},
             {"3d spheric dx=0.04", deck, gputest::sphericOverrides(0.04, 4)},
             {"3d spheric dx=0.02", deck, gputest::sphericOverrides(0.02, 4)},

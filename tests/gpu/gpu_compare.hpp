@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <numeric>
 #include <random>
 #include <string>
@@ -29,9 +30,20 @@ inline const Communicator& comm() {
 //! The tolerance of the issue: 1e-12 relative in double, 1e-5 in single.
 constexpr double kTol = AMALGAM_DOUBLE_PRECISION ? 1e-12 : 1e-5;
 
+//! The source and build folders (compiled in; the environment variables of the same names
+//! override them, for a binary run from another checkout).
+inline std::string sourceDir() {
+    const char* e = std::getenv("AMALGAM_SOURCE_DIR");
+    return e && *e ? e : AMALGAM_SOURCE_DIR;
+}
+inline std::string binaryDir() {
+    const char* e = std::getenv("AMALGAM_BINARY_DIR");
+    return e && *e ? e : AMALGAM_BINARY_DIR;
+}
+
 inline Config deck(const std::string& rel_path, std::vector<std::string> overrides, const std::string& tag) {
-    overrides.push_back(std::string("output.dir=") + AMALGAM_BINARY_DIR + "/tests/gpu_output/" + tag);
-    return loadDeckFile(std::string(AMALGAM_SOURCE_DIR) + "/" + rel_path, overrides);
+    overrides.push_back("output.dir=" + binaryDir() + "/tests/gpu_output/" + tag);
+    return loadDeckFile(sourceDir() + "/" + rel_path, overrides);
 }
 
 //! 2D dam break at its deck resolution (dx = 0.025: about 4.6k particles).
