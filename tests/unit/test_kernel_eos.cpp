@@ -4,9 +4,12 @@
 
 #include <catch2/catch.hpp>
 
+#include "precision.hpp"
+
 #include <cmath>
 
 using namespace amalgam;
+using amalgam::test::tol;
 
 namespace {
 const double kPi = 3.14159265358979323846;
@@ -30,7 +33,7 @@ TEST_CASE("kernels are normalised in 2D and 3D", "[fluid][kernel]") {
             auto f = [&](double r) { return k.W(r) * (dim == 2 ? 2 * kPi * r : 4 * kPi * r * r); };
             const double integral = simpson(f, 0, h, 2000) + simpson(f, h, 2 * h, 2000);
             INFO("kernel " << int(t) << " dim " << dim);
-            CHECK(integral == Approx(1.0).epsilon(1e-10));
+            CHECK(integral == Approx(1.0).epsilon(tol(1e-10, 1e-6)));
             CHECK(k.W(2 * h) == 0.0);
             CHECK(k.W(2.5 * h) == 0.0);
         }
@@ -39,10 +42,10 @@ TEST_CASE("kernels are normalised in 2D and 3D", "[fluid][kernel]") {
 
 TEST_CASE("kernel values at the origin match the closed forms", "[fluid][kernel]") {
     const double h = 0.5;
-    CHECK(Kernel(KernelType::CubicSpline, 2, h).W(0) == Approx(10.0 / (7 * kPi * h * h)).epsilon(1e-14));
-    CHECK(Kernel(KernelType::CubicSpline, 3, h).W(0) == Approx(1.0 / (kPi * h * h * h)).epsilon(1e-14));
-    CHECK(Kernel(KernelType::WendlandC2, 2, h).W(0) == Approx(7.0 / (4 * kPi * h * h)).epsilon(1e-14));
-    CHECK(Kernel(KernelType::WendlandC2, 3, h).W(0) == Approx(21.0 / (16 * kPi * h * h * h)).epsilon(1e-14));
+    CHECK(Kernel(KernelType::CubicSpline, 2, h).W(0) == Approx(10.0 / (7 * kPi * h * h)).epsilon(tol(1e-14, 1e-6)));
+    CHECK(Kernel(KernelType::CubicSpline, 3, h).W(0) == Approx(1.0 / (kPi * h * h * h)).epsilon(tol(1e-14, 1e-6)));
+    CHECK(Kernel(KernelType::WendlandC2, 2, h).W(0) == Approx(7.0 / (4 * kPi * h * h)).epsilon(tol(1e-14, 1e-6)));
+    CHECK(Kernel(KernelType::WendlandC2, 3, h).W(0) == Approx(21.0 / (16 * kPi * h * h * h)).epsilon(tol(1e-14, 1e-6)));
 }
 
 TEST_CASE("dW/dr is the derivative of W and the gradient is antisymmetric", "[fluid][kernel]") {
@@ -51,10 +54,10 @@ TEST_CASE("dW/dr is the derivative of W and the gradient is antisymmetric", "[fl
             const double h = 0.1;
             Kernel k(t, dim, h);
             for (double q = 0.05; q < 2.0; q += 0.0731) {
-                const double r = q * h, e = 1e-6 * h;
+                const double r = q * h, e = tol(1e-6, 1e-3) * h;
                 const double fd = (k.W(r + e) - k.W(r - e)) / (2 * e);
                 INFO("q = " << q);
-                CHECK(k.dWdr(r) == Approx(fd).epsilon(1e-6).margin(1e-9 * k.W(0) / h));
+                CHECK(k.dWdr(r) == Approx(fd).epsilon(tol(1e-6, 1e-3)).margin(tol(1e-9, 1e-4) * k.W(0) / h));
                 CHECK(k.dWdr(r) <= 0);
             }
             const Vec3 xij{0.031, -0.047, dim == 3 ? 0.022 : 0.0};
@@ -64,7 +67,7 @@ TEST_CASE("dW/dr is the derivative of W and the gradient is antisymmetric", "[fl
             CHECK(gi.y == -gj.y);
             CHECK(gi.z == -gj.z);
             // the gradient points along x_ij with magnitude |dW/dr|
-            CHECK(norm(gi) == Approx(std::abs(k.dWdr(r))).epsilon(1e-13));
+            CHECK(norm(gi) == Approx(std::abs(k.dWdr(r))).epsilon(tol(1e-13, 1e-6)));
             CHECK(dot(gi, xij) < 0);
         }
     }
@@ -96,7 +99,7 @@ TEST_CASE("lattice sums: partition of unity, zero gradient sum, identity first m
                     }
             INFO("kernel " << int(t) << " dim " << dim);
             CHECK(sum == Approx(1.0).epsilon(0.01));
-            CHECK(norm(gsum) < 1e-12 / h);
+            CHECK(norm(gsum) < tol(1e-12, 1e-4) / h);
             // first moment: sum_j V_j (x_j - x_i) (x) grad_i W_ij = I
             for (int p = 0; p < dim; ++p)
                 for (int q = 0; q < dim; ++q) CHECK(m[p][q] == Approx(p == q ? 1.0 : 0.0).margin(0.01));
@@ -109,16 +112,16 @@ TEST_CASE("Tait equation of state", "[fluid][eos]") {
     TaitEos e(rho0, c0, gamma);
     CHECK(e.B == Approx(rho0 * c0 * c0 / gamma));
     CHECK(e.pressure(rho0) == 0.0);
-    CHECK(e.pressure(1.01 * rho0) == Approx(e.B * (std::pow(1.01, 7) - 1)).epsilon(1e-14));
+    CHECK(e.pressure(1.01 * rho0) == Approx(e.B * (std::pow(1.01, 7) - 1)).epsilon(tol(1e-14, 1e-6)));
     CHECK(e.pressure(0.99 * rho0) < 0);
     for (double r : {950.0, 999.0, 1000.0, 1003.0, 1050.0})
-        CHECK(e.density(e.pressure(r)) == Approx(r).epsilon(1e-13));
-    CHECK(e.soundSpeed(rho0) == Approx(c0).epsilon(1e-15));
+        CHECK(e.density(e.pressure(r)) == Approx(r).epsilon(tol(1e-13, 1e-5)));
+    CHECK(e.soundSpeed(rho0) == Approx(c0).epsilon(tol(1e-15, 1e-6)));
     // c^2 = dp/drho
     const double r = 1020, d = 1e-4;
     const double dpdr = (e.pressure(r + d) - e.pressure(r - d)) / (2 * d);
-    CHECK(e.soundSpeed(r) * e.soundSpeed(r) == Approx(dpdr).epsilon(1e-7));
+    CHECK(e.soundSpeed(r) * e.soundSpeed(r) == Approx(dpdr).epsilon(tol(1e-7, 1e-2)));
     // hydrostatic pressure at depth 1 m in water gives the density the scene builder uses
     const double p = rho0 * 9.81 * 1.0;
-    CHECK(e.density(p) == Approx(rho0 * std::pow(1 + gamma * p / (rho0 * c0 * c0), 1 / gamma)).epsilon(1e-14));
+    CHECK(e.density(p) == Approx(rho0 * std::pow(1 + gamma * p / (rho0 * c0 * c0), 1 / gamma)).epsilon(tol(1e-14, 1e-6)));
 }

@@ -3,10 +3,13 @@
 
 #include <catch2/catch.hpp>
 
+#include "precision.hpp"
+
 #include <vector>
 
 using namespace amalgam;
 using namespace amalgam::solid;
+using amalgam::test::tol;
 
 namespace {
 
@@ -79,7 +82,7 @@ TEST_CASE("velocity gradient of a linear field is A times the kernel's first mom
                 double am = 0;
                 for (int c = 0; c < 3; ++c) am += A[a][c] * M(c, b);
                 INFO("dim " << dim << " L(" << a << "," << b << ")");
-                CHECK(grad(a, b) == Approx(am).margin(1e-12));
+                CHECK(grad(a, b) == Approx(am).margin(tol(1e-12, 1e-4)));
                 CHECK(grad(a, b) == Approx(A[a][b]).margin(0.01 * 2.0)); // M = I to < 1% at h = 2 dx
             }
     }
@@ -100,8 +103,8 @@ TEST_CASE("fluid neighbours do not enter a solid's velocity gradient; walls (at 
     Mat3 g2{};
     const FluidView V2 = L.view();
     L.neighbours([&](std::uint32_t j, const Vec3&, real, const Vec3& gw) { velocityGradientPair(V2, 0, j, gw, g2); });
-    CHECK(std::abs(g2(0, 0)) < 1e-9);
-    CHECK(std::abs(g2(0, 1)) < 1e-9);
+    CHECK(std::abs(g2(0, 0)) < tol(1e-9, 1e-3));
+    CHECK(std::abs(g2(0, 1)) < tol(1e-9, 1e-3));
 }
 
 TEST_CASE("stress divergence: uniform stress gives no force, a linear one gives div(s)/rho", "[solid][interact]") {
@@ -120,9 +123,9 @@ TEST_CASE("stress divergence: uniform stress gives no force, a linear one gives 
         auto S = L.field(L.s), R = L.field(L.R);
         L.neighbours([&](std::uint32_t j, const Vec3&, real r, const Vec3& gw) { stressPair(P, L.K, V, S, R, 0, j, r, gw, acc); });
         INFO("dim " << dim);
-        CHECK(acc.x == Approx(0).margin(1e-9));
+        CHECK(acc.x == Approx(0).margin(tol(1e-9, 1e-2)));
         CHECK(acc.y == Approx(3 * k / 1000).epsilon(0.01)); // first moment = I to < 1% at h = 2 dx
-        CHECK(acc.z == Approx(0).margin(1e-9));
+        CHECK(acc.z == Approx(0).margin(tol(1e-9, 1e-2)));
     }
 }
 
@@ -134,9 +137,9 @@ TEST_CASE("artificial stress acts only between solids, with the f^n weight", "[s
     P.w_dx = L.K.W(L.dx);
     // particle 0 in uniaxial tension along x: R_xx = -eps sigma_xx / rho^2, nothing else
     const SymTensor3 R0 = artificialStressOf(SymTensor3{2e5, 0, 0, 0, 0, 0}, 0, 1000, 0.3, 2);
-    CHECK(R0.xx == Approx(-0.3 * 2e5 / 1e6).epsilon(1e-12));
-    CHECK(R0.yy == Approx(0).margin(1e-15));
-    CHECK(R0.xy == Approx(0).margin(1e-15));
+    CHECK(R0.xx == Approx(-0.3 * 2e5 / 1e6).epsilon(tol(1e-12, 1e-6)));
+    CHECK(R0.yy == Approx(0).margin(tol(1e-15, 1e-8)));
+    CHECK(R0.xy == Approx(0).margin(tol(1e-15, 1e-8)));
     L.R[0][0] = R0.xx;
     // one neighbour at (dx, 0): acceleration m_j f^4 (R_0 + R_j) . gradW
     Vec3 acc{};
@@ -149,7 +152,7 @@ TEST_CASE("artificial stress acts only between solids, with the f^n weight", "[s
     const Vec3 xij{-L.dx, 0, 0};
     const Vec3 gw = L.K.gradW(xij, L.dx);
     stressPair(P, L.K, V, S, R, 0, jx, L.dx, gw, acc);
-    CHECK(acc.x == Approx(L.m[jx] * 1.0 * R0.xx * gw.x).epsilon(1e-12)); // f = W(dx)/W(dx) = 1
+    CHECK(acc.x == Approx(L.m[jx] * 1.0 * R0.xx * gw.x).epsilon(tol(1e-12, 1e-5))); // f = W(dx)/W(dx) = 1
     CHECK(acc.x < 0); // pulls particle 0 towards -x, away from its neighbour at +x: repulsion in tension
     // a fluid neighbour: no artificial stress
     L.kind[jx] = kFluid;
