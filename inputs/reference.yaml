@@ -63,6 +63,11 @@ materials:               # name -> properties. Required: at least one. Names: le
       plasticity: false       # flow rule (plastic multiplier of eq. 6 in the stress rate). Default false
       tension_cracking: false # return mapping (9)-(10): pressure shifted to the cone apex. Default false
       stress_scaling: false   # return mapping (11)-(13): deviator scaled back onto the cone. Default false
+      kernel_correction: true # first-order kernel gradient correction B = (sum_j V_j (x_j - x_i) (x) gradW_ij)^-1
+                              # in the velocity gradient and in the stress terms between solids (and walls):
+                              # exact for linear fields also at free surfaces, so a rigid rotation strains
+                              # nothing and a thin plate keeps its bending stiffness. Default true;
+                              # false: the plain SPH sums (falls back to them where M is near singular)
 
 bodies:                  # the scene: a list of bodies, sampled on a lattice of spacing sph.dx at
                          # domain.lower + (i + 1/2) dx. Where bodies overlap, the earlier one in this
@@ -157,8 +162,12 @@ output:                  # particle output (HDF5 + XDMF for ParaView)
   fields: [v, rho, p, id, kind, material]
                          # fields written besides the position, each at most once. Allowed names:
                          # v (velocity), rho (density), p (pressure), a (acceleration),
-                         # drho (density rate), m (mass), id (global id), kind (fluid/boundary),
-                         # material (material index). Default [v, rho, p, id, kind, material]
+                         # drho (density rate), m (mass), id (global id), kind (0 fluid, 1 boundary,
+                         # 2 solid, 3 fixed solid), material (material index); with a solid material
+                         # also stress (deviatoric stress s, N x 6: xx xy xz yy yz zz, XDMF Tensor6;
+                         # the Cauchy stress is -p I + s), eps_p (accumulated plastic strain) and
+                         # yielded (1 where the solid yielded in the last step).
+                         # Default [v, rho, p, id, kind, material]
   precision: float32     # floating-point size of the written fields: float32 | float64.
                          # Default float32 (checkpoints are always float64)
 

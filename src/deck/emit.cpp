@@ -152,7 +152,8 @@ std::string resolvedYaml(const Config& c) {
                << "      cone: " << sc.cone << "\n"
                << "      plasticity: " << yn(sc.plasticity) << "\n"
                << "      tension_cracking: " << yn(sc.tension_cracking) << "\n"
-               << "      stress_scaling: " << yn(sc.stress_scaling) << "\n";
+               << "      stress_scaling: " << yn(sc.stress_scaling) << "\n"
+               << "      kernel_correction: " << yn(sc.kernel_correction) << "\n";
         }
     }
     os << "bodies:\n";

@@ -466,7 +466,10 @@ bool validName(const std::string& s) {
     return true;
 }
 
-const std::vector<std::string> kOutputFields{"v", "rho", "p", "a", "drho", "m", "id", "kind", "material"};
+const std::vector<std::string> kOutputFields{"v",  "rho",      "p",      "a",     "drho",   "m",
+                                             "id", "kind",     "material", "stress", "eps_p", "yielded"};
+//! Output fields of the solid module: only with a solid material.
+bool isSolidOutputField(const std::string& name) { return name == "stress" || name == "eps_p" || name == "yielded"; }
 
 // ---------------------------------------------------------------- the whole deck
 
@@ -502,6 +505,7 @@ SolidMaterialConfig readSolid(Section& sv, int dim) {
     sc.plasticity = sv.boolean("plasticity", sc.plasticity);
     sc.tension_cracking = sv.boolean("tension_cracking", sc.tension_cracking);
     sc.stress_scaling = sv.boolean("stress_scaling", sc.stress_scaling);
+    sc.kernel_correction = sv.boolean("kernel_correction", sc.kernel_correction);
     return sc;
 }
 
@@ -783,6 +787,11 @@ Config buildConfig(const Context& ctx, const DNode& root) {
                 const std::string name = kOutputFields[readChoice(ctx, iv, kOutputFields)];
                 if (std::find(cfg.output.fields.begin(), cfg.output.fields.end(), name) != cfg.output.fields.end())
                     ctx.fail(iv.at(), iv.path, "output.fields lists '" + name + "' twice");
+                if (isSolidOutputField(name) &&
+                    std::none_of(cfg.materials.begin(), cfg.materials.end(),
+                                 [](const MaterialConfig& m) { return m.solid.enabled; }))
+                    ctx.fail(iv.at(), iv.path,
+                             iv.path + ": '" + name + "' is a field of solids, and no material has a 'solid' section");
                 cfg.output.fields.push_back(name);
             }
         }

@@ -110,6 +110,7 @@ void requireSameConfig(const Config& a, const Config& b) {
         REQUIRE(sa.plasticity == sb.plasticity);
         REQUIRE(sa.tension_cracking == sb.tension_cracking);
         REQUIRE(sa.stress_scaling == sb.stress_scaling);
+        REQUIRE(sa.kernel_correction == sb.kernel_correction);
     }
     REQUIRE(a.bodies.size() == b.bodies.size());
     for (std::size_t i = 0; i < a.bodies.size(); ++i) {
@@ -413,7 +414,7 @@ TEST_CASE("deck: wrong types name the key and the expected type", "[deck]") {
     CHECK(errorOf(with("- name: column", "- name: [a, b]")).message ==
           "bodies[0].name: expected a string, got a list");
     CHECK(errorOf(kBase + "output: {fields: v}\n").message ==
-          "output.fields: expected a list of field names (v, rho, p, a, drho, m, id, kind, material), got 'v'");
+          "output.fields: expected a list of field names (v, rho, p, a, drho, m, id, kind, material, stress, eps_p, yielded), got 'v'");
 }
 
 TEST_CASE("deck: out-of-range values name the key and the range", "[deck]") {
@@ -464,7 +465,7 @@ TEST_CASE("deck: enumerations list the allowed values", "[deck]") {
     CHECK(errorOf(with("    material: water\n", "    material: water\n    kind: liquid\n")).message ==
           "bodies[0].kind must be one of fluid, boundary, solid; got 'liquid'");
     CHECK(errorOf(kBase + "output: {fields: [v, rhoo]}\n").message ==
-          "output.fields[1] must be one of v, rho, p, a, drho, m, id, kind, material; got 'rhoo' (did you mean 'rho'?)");
+          "output.fields[1] must be one of v, rho, p, a, drho, m, id, kind, material, stress, eps_p, yielded; got 'rhoo' (did you mean 'rho'?)");
     CHECK(errorOf(kBase + "output: {precision: double}\n").message ==
           "output.precision must be one of float32, float64; got 'double'");
     CHECK(errorOf(with("  dx: 0.02\n", "  dx: 0.02\n  boundary: mirror\n")).message ==
@@ -742,13 +743,13 @@ TEST_CASE("deck: solid materials, presets, fixed bodies and the stiffness limit"
     REQUIRE(c.materials.size() == 2);
     const MaterialConfig& m = c.materials[0].solid.enabled ? c.materials[0] : c.materials[1];
     CHECK(m.solid.preset == "dry_sand_30");
-    CHECK(m.solid.friction_angle == Approx(30).epsilon(1e-12)); // from the preset
+    CHECK(m.solid.friction_angle == Approx(30).epsilon(sizeof(real) == 8 ? 1e-12 : 1e-6)); // from the preset
     CHECK(m.solid.cohesion == real(50));                         // explicit key wins
     CHECK(m.solid.tension_cracking);
     CHECK(m.solid.stress_scaling);
     // sound speed defaults to the bulk wave speed sqrt(K / rho0)
     const double K = m.solid.youngs_modulus / (3 * (1 - 2 * double(m.solid.poisson_ratio)));
-    CHECK(m.sound_speed == Approx(std::sqrt(K / 1100)).epsilon(1e-12));
+    CHECK(m.sound_speed == Approx(std::sqrt(K / 1100)).epsilon(sizeof(real) == 8 ? 1e-12 : 1e-6));
     const Config again = loadDeckFromString(c.resolved_yaml, "resolved.yaml");
     requireSameConfig(c, again);
 

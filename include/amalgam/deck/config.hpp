@@ -41,6 +41,7 @@ struct SolidMaterialConfig {
     bool plasticity{false};       //!< solid.plasticity: flow rule (lambda_dot term of eq. 5)
     bool tension_cracking{false}; //!< solid.tension_cracking: return mapping (9)-(10)
     bool stress_scaling{false};   //!< solid.stress_scaling: return mapping (11)-(13)
+    bool kernel_correction{true}; //!< solid.kernel_correction: first-order kernel gradient correction (velocity gradient, stress terms)
 };
 
 struct MaterialConfig {

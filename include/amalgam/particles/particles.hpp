@@ -40,7 +40,7 @@ enum FieldGroup : unsigned {
     kGroupAccel = 1u << 5,     //!< ax, ay, az, drho (owned only; never refreshed)
     kGroupMass = 1u << 6,      //!< m (wall particles' mass follows their density every step)
     kGroupWallVelocity = 1u << 7, //!< wvx, wvy, wvz: wall no-slip velocity (set by the wall stage)
-    kGroupStress = 1u << 10,   //!< sxx..szz deviatoric stress, artificial stress (solid module)
+    kGroupStress = 1u << 10,   //!< sxx..szz deviatoric stress, artificial stress, kernel correction (solid module)
     kGroupAll = ~0u,
 };
 
@@ -82,6 +82,7 @@ public:
     std::vector<real> sxx, sxy, sxz, syy, syz, szz;       //!< deviatoric stress [Pa]
     std::vector<real> dsxx, dsxy, dsxz, dsyy, dsyz, dszz; //!< its rate [Pa/s]
     std::vector<real> rxx, rxy, rxz, ryy, ryz, rzz;       //!< artificial stress R [m^5/(kg s^2)], scratch
+    std::vector<real> bxx, bxy, bxz, byy, byz, bzz;       //!< kernel gradient correction B = M^-1 [-], scratch
     std::vector<real> eps_p;                              //!< accumulated plastic strain [-]
     std::vector<std::int32_t> yielded;                    //!< 1 where the last step yielded
 
@@ -109,6 +110,12 @@ public:
                 {"ryy", "m^5/(kg s^2)", "artificial stress yy", kGroupStress, &ryy},
                 {"ryz", "m^5/(kg s^2)", "artificial stress yz", kGroupStress, &ryz},
                 {"rzz", "m^5/(kg s^2)", "artificial stress zz", kGroupStress, &rzz},
+                {"bxx", "1", "kernel gradient correction xx", kGroupStress, &bxx},
+                {"bxy", "1", "kernel gradient correction xy", kGroupStress, &bxy},
+                {"bxz", "1", "kernel gradient correction xz", kGroupStress, &bxz},
+                {"byy", "1", "kernel gradient correction yy", kGroupStress, &byy},
+                {"byz", "1", "kernel gradient correction yz", kGroupStress, &byz},
+                {"bzz", "1", "kernel gradient correction zz", kGroupStress, &bzz},
                 {"eps_p", "1", "accumulated plastic strain (von Mises equivalent)", kGroupAccel, &eps_p},
             };
             f.insert(f.end(), std::begin(solid), std::end(solid));
