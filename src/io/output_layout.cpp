@@ -28,6 +28,11 @@ const std::vector<FieldSpec>& fieldSpecs() {
         {"id", {"id"}, nullptr},
         {"kind", {"kind"}, nullptr},
         {"material", {"material"}, nullptr},
+        // solid module (fields exist when a material is a solid)
+        {"stress", {"sxx", "sxy", "sxz", "syy", "syz", "szz"},
+         "deviatoric stress s (xx xy xz yy yz zz; the Cauchy stress is -p I + s)"},
+        {"eps_p", {"eps_p"}, nullptr},
+        {"yielded", {"yielded"}, nullptr},
     };
     return specs;
 }
@@ -42,6 +47,7 @@ std::vector<std::string> outputFieldNames() {
 
 std::string xdmfAttributeType(const std::string& name, int components) {
     if (components == 3) return "Vector";
+    if (components == 6) return "Tensor6";
     if (name == "id") return "GlobalId";
     return "Scalar";
 }
@@ -54,6 +60,7 @@ std::string outputStem(const std::string& prefix, long index) {
 
 OutputLayout makeOutputLayout(const Config& cfg) {
     Particles tables; // only for the field tables (units, descriptions, types)
+    tables.solid_enabled = true; // list the module fields too
     const auto reals = tables.realFields();
     const auto ints = tables.intFields();
     const int fprec = cfg.output.precision == OutputPrecision::Float32 ? 4 : 8;

@@ -23,8 +23,8 @@ struct OutputDataset {
     std::string description;   //!< `description` attribute
     NumberType number{NumberType::Float};
     int precision{8};          //!< bytes per value: 4 or 8
-    int components{1};         //!< 1: shape (N); 3: shape (N, 3)
-    std::string xdmf_type;     //!< XDMF AttributeType (Scalar, Vector, GlobalId); "" for geometry
+    int components{1};         //!< 1: shape (N); 3 or 6: shape (N, 3) / (N, 6)
+    std::string xdmf_type;     //!< XDMF AttributeType (Scalar, Vector, Tensor6, GlobalId); "" for geometry
     std::vector<std::string> sources; //!< Particles field per component (e.g. vx, vy, vz)
 };
 
@@ -41,7 +41,8 @@ std::vector<std::string> outputFieldNames();
 //! Throws std::invalid_argument on a name not in outputFieldNames().
 OutputLayout makeOutputLayout(const Config& cfg);
 
-//! XDMF AttributeType for a dataset: Vector for 3 components, GlobalId for `id`, else Scalar.
+//! XDMF AttributeType for a dataset: Vector for 3 components, Tensor6 for 6 (symmetric tensor,
+//! xx xy xz yy yz zz), GlobalId for `id`, else Scalar.
 std::string xdmfAttributeType(const std::string& name, int components);
 
 //! `<prefix>_<NNNNNN>` (index zero-padded to 6 digits; more digits past 999999).
