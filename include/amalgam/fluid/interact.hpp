@@ -91,8 +91,8 @@ AMALGAM_HD_INLINE void fluidPair(const FluidParams& P, const FluidView& V, std::
         acc.a += f * vv;
     }
 
-    // density diffusion with hydrostatic correction, fluid-fluid only
-    if (P.delta > 0 && !wall_j) {
+    // density diffusion with hydrostatic correction, fluid-fluid only (not walls, not solids)
+    if (P.delta > 0 && V.kind[i] == kFluid && V.kind[j] == kFluid) {
         const TaitEos& e = P.eos[mi];
         const real gn = norm(P.g);
         real drho_h = 0; // hydrostatic part of rho_j - rho_i
