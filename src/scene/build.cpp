@@ -1,5 +1,6 @@
 #include <amalgam/fluid/eos.hpp>
 #include <amalgam/scene/build.hpp>
+#include <amalgam/solver/solid_stages.hpp>
 
 #include <cmath>
 #include <functional>
@@ -66,6 +67,8 @@ void buildScene(const Config& cfg, const Communicator& comm, Particles& p) {
     std::int64_t mine = 0;
     forEachLatticePoint(cfg, row_begin, row_end, [&](const Vec3&, int b) { mine += b >= 0 ? 1 : 0; });
     const std::int64_t first = comm.exclusiveScan(mine);
+    // solid fields exist only when a material is a solid (allocated by setOwned)
+    p.solid_enabled = configHasSolids(cfg);
     p.setOwned(static_cast<std::size_t>(mine));
 
     const real gn = norm(cfg.gravity);
@@ -86,14 +89,16 @@ void buildScene(const Config& cfg, const Communicator& comm, Particles& p) {
         }
         p.x[k] = x.x; p.y[k] = x.y; p.z[k] = x.z;
         const bool fluid = body.kind == BodyKind::Fluid;
-        p.vx[k] = fluid ? body.velocity.x : 0;
-        p.vy[k] = fluid ? body.velocity.y : 0;
-        p.vz[k] = fluid ? body.velocity.z : 0;
+        const bool solid = body.kind == BodyKind::Solid;
+        const bool moves = fluid || (solid && !body.fixed); // walls and fixed solids stay at rest
+        p.vx[k] = moves ? body.velocity.x : 0;
+        p.vy[k] = moves ? body.velocity.y : 0;
+        p.vz[k] = moves ? body.velocity.z : 0;
         p.rho[k] = rho;
         p.p[k] = pres;
         p.m[k] = rho * vol;
         p.id[k] = my_id;
-        p.kind[k] = fluid ? kFluid : kBoundary;
+        p.kind[k] = fluid ? kFluid : (solid ? (body.fixed ? kFixedSolid : kSolid) : kBoundary);
         p.material[k] = body.material;
         ++k;
     });

@@ -55,6 +55,12 @@ Simulation::Simulation(const Config& cfg, const Communicator& comm) : cfg_(cfg),
         fp_.eos[m] = TaitEos(mc.rest_density, mc.sound_speed, mc.gamma);
         fp_.mu[m] = mc.viscosity;
     }
+    // the solid module exists only for decks with a solid material: a fluid-only deck
+    // allocates no solid field, runs no solid stage and refreshes no solid ghost field
+    solids_ = configHasSolids(cfg_);
+    p_.solid_enabled = solids_;
+    if (solids_) solid_ = SolidStages(cfg_, fp_.kernel);
+    c_signal_ = maxSignalSpeed(cfg_);
     const real support = fp_.kernel.support();
     skin_ = skin_used_ = real(0.25) * support; // h/2: ghosts reach 2.5 h
     bool periodic = false;
@@ -138,7 +144,7 @@ bool Simulation::needsRedistribute(double dt) {
     double d2max = 0;
 #pragma omp parallel for schedule(static) reduction(max : d2max)
     for (long i = 0; i < n; ++i) {
-        if (p_.kind[i] != kFluid) continue;
+        if (!movesKind(p_.kind[i])) continue;
         // the position the drift of this step will give (same arithmetic as step())
         const real xn = p_.x[i] + dt * (p_.vx[i] + hdt * p_.ax[i]);
         const real yn = p_.y[i] + dt * (p_.vy[i] + hdt * p_.ay[i]);
@@ -220,7 +226,30 @@ void Simulation::computeWalls() {
     t_.wall += now() - t0;
 }
 
+void Simulation::computeSolidPredict(const real* rho_half, real hdt) {
+    const double t0 = now();
+    solid_.predict(p_, fp_, rho_half, hdt);
+    dom_->markModified(kGroupStress | kGroupPressure);
+    t_.solid += now() - t0;
+}
+
 void Simulation::computeForces() {
+    if (solids_) {
+        const CellGridView g = cells_.indexView();
+        // kernel correction B = M^-1 of the solids (positions, masses, densities of this state)
+        refreshGhosts(kSolidCorrectionGhostReads);
+        const double t0 = now();
+        solid_.correction(p_, fp_, g, cells_.sortedX(), cells_.sortedY(), cells_.sortedZ());
+        dom_->markModified(kGroupStress);
+        t_.solid += now() - t0;
+        // one pass: fluid terms, stress terms, velocity gradient and stress rate of solids
+        refreshGhosts(kSolidForceGhostReads);
+        const double t1 = now();
+        solid_.forces(p_, fp_, g, cells_.sortedX(), cells_.sortedY(), cells_.sortedZ(),
+                      cfg_.sph.density == DensityMethod::Continuity);
+        t_.forces += now() - t1;
+        return;
+    }
     refreshGhosts(kForceGhostReads);
     const double t0 = now();
     const FluidView V = view();
@@ -249,8 +278,18 @@ void Simulation::computeForces() {
 void Simulation::evaluate() {
     rebuildNeighbors();
     if (cfg_.sph.density == DensityMethod::Summation) computeDensitySummation();
+    if (solids_) computeSolidPredict(nullptr, 0);
     computeWalls();
     computeForces();
+}
+
+void Simulation::refresh() {
+    evaluate();
+    check("refreshed state");
+    std::string lim;
+    st_.dt = computeTimeStep(lim);
+    if (st_.step == 0) st_.dt_first = st_.dt;
+    limiter_ = lim;
 }
 
 double Simulation::computeTimeStep(std::string& limiter) const {
@@ -259,7 +298,7 @@ double Simulation::computeTimeStep(std::string& limiter) const {
     const long n = static_cast<long>(p_.n_owned);
 #pragma omp parallel for reduction(max : vmax2, amax2)
     for (long i = 0; i < n; ++i) {
-        if (p_.kind[i] != kFluid) continue;
+        if (!movesKind(p_.kind[i])) continue;
         const double v2 = double(p_.vx[i]) * p_.vx[i] + double(p_.vy[i]) * p_.vy[i] + double(p_.vz[i]) * p_.vz[i];
         const double a2 = double(p_.ax[i]) * p_.ax[i] + double(p_.ay[i]) * p_.ay[i] + double(p_.az[i]) * p_.az[i];
         vmax2 = std::max(vmax2, v2);
@@ -267,9 +306,11 @@ double Simulation::computeTimeStep(std::string& limiter) const {
     }
     const double vmax = std::sqrt(comm_.max(vmax2));
     const double amax = std::sqrt(comm_.max(amax2));
-    double cmax = 0, dt_visc = 1e300;
+    // the largest signal speed: max(c0, c_P) over the materials (c_P = sqrt((K + 4G/3)/rho0)
+    // of solids; for a fluid-only deck the largest c0)
+    const double cmax = c_signal_;
+    double dt_visc = 1e300;
     for (int m = 0; m < fp_.n_materials; ++m) {
-        cmax = std::max(cmax, double(fp_.eos[m].c0));
         if (fp_.mu[m] > 0) dt_visc = std::min(dt_visc, double(cfg_.time.cfl_viscous) * h * h * fp_.eos[m].rho0 / fp_.mu[m]);
     }
     double dt = cfg_.time.cfl_acoustic * h / (cmax + vmax);
@@ -294,14 +335,17 @@ void Simulation::check(const char* where) {
         const bool finite = std::isfinite(p_.x[i]) && std::isfinite(p_.y[i]) && std::isfinite(p_.z[i]) &&
                             std::isfinite(p_.vx[i]) && std::isfinite(p_.vy[i]) && std::isfinite(p_.vz[i]) &&
                             std::isfinite(p_.rho[i]) && std::isfinite(p_.ax[i]) && std::isfinite(p_.ay[i]) &&
-                            std::isfinite(p_.az[i]) && std::isfinite(p_.p[i]);
+                            std::isfinite(p_.az[i]) && std::isfinite(p_.p[i]) &&
+                            (!solids_ || (std::isfinite(p_.sxx[i]) && std::isfinite(p_.sxy[i]) &&
+                                          std::isfinite(p_.sxz[i]) && std::isfinite(p_.syy[i]) &&
+                                          std::isfinite(p_.syz[i]) && std::isfinite(p_.szz[i])));
         if (!finite) { bad_nan = std::min(bad_nan, i); continue; }
         for (int d = 0; d < dim; ++d) {
             if (cfg_.domain.periodic[static_cast<std::size_t>(d)]) continue; // wrapped at migration
             const real xd = d == 0 ? p_.x[i] : (d == 1 ? p_.y[i] : p_.z[i]);
             if (xd < cfg_.domain.lower[d] || xd > cfg_.domain.upper[d]) bad_dom = std::min(bad_dom, i);
         }
-        if (p_.kind[i] == kFluid) {
+        if (hasOwnDensity(p_.kind[i])) {
             const real rho0 = fp_.eos[p_.material[i]].rho0;
             if (std::abs(p_.rho[i] / rho0 - 1) > cfg_.checks.max_density_deviation) bad_rho = std::min(bad_rho, i);
         }
@@ -393,15 +437,23 @@ void Simulation::step() {
     vhx_.resize(p_.n_owned); vhy_.resize(p_.n_owned); vhz_.resize(p_.n_owned); rhoh_.resize(p_.n_owned);
 #pragma omp parallel for schedule(static)
     for (long i = 0; i < n; ++i) {
-        if (p_.kind[i] != kFluid) {
+        const std::int32_t k = p_.kind[i];
+        // fluids and solids move; fixed solids keep x and v = 0 but integrate their density
+        if (!movesKind(k)) {
             vhx_[i] = p_.vx[i]; vhy_[i] = p_.vy[i]; vhz_[i] = p_.vz[i]; rhoh_[i] = p_.rho[i];
+            if (k == kFixedSolid) {
+                rhoh_[i] = p_.rho[i] + hdt * p_.drho[i];
+                p_.rho[i] = rhoh_[i] + hdt * p_.drho[i];
+            }
             continue;
         }
+        // solids always integrate their density (continuity), whatever sph.density says
+        const bool cont_i = continuity || k == kSolid;
         // kick (half) and drift
         vhx_[i] = p_.vx[i] + hdt * p_.ax[i];
         vhy_[i] = p_.vy[i] + hdt * p_.ay[i];
         vhz_[i] = p_.vz[i] + hdt * p_.az[i];
-        rhoh_[i] = continuity ? p_.rho[i] + hdt * p_.drho[i] : p_.rho[i];
+        rhoh_[i] = cont_i ? p_.rho[i] + hdt * p_.drho[i] : p_.rho[i];
         p_.x[i] += dt * vhx_[i];
         p_.y[i] += dt * vhy_[i];
         p_.z[i] += dt * vhz_[i];
@@ -409,29 +461,42 @@ void Simulation::step() {
         p_.vx[i] = vhx_[i] + hdt * p_.ax[i];
         p_.vy[i] = vhy_[i] + hdt * p_.ay[i];
         p_.vz[i] = vhz_[i] + hdt * p_.az[i];
-        if (continuity) p_.rho[i] = rhoh_[i] + hdt * p_.drho[i];
+        if (cont_i) p_.rho[i] = rhoh_[i] + hdt * p_.drho[i];
     }
-    dom_->markModified(kGroupPosition | kGroupVelocity | (continuity ? kGroupDensity : 0u));
+    dom_->markModified(kGroupPosition | kGroupVelocity | (continuity || solids_ ? kGroupDensity : 0u));
     t_.integrate += now() - t0;
     check("after the drift");
 
     rebuildNeighbors();
     if (!continuity) computeDensitySummation();
+    // solids: s_half, predicted s* (return-mapped), p*, R* before the walls read p
+    if (solids_) computeSolidPredict(rhoh_.data(), hdt);
     computeWalls();
     computeForces();
 
     const double t1 = now();
 #pragma omp parallel for schedule(static)
     for (long i = 0; i < n; ++i) {
-        if (p_.kind[i] != kFluid) continue;
-        p_.vx[i] = vhx_[i] + hdt * p_.ax[i];
-        p_.vy[i] = vhy_[i] + hdt * p_.ay[i];
-        p_.vz[i] = vhz_[i] + hdt * p_.az[i];
-        if (continuity) p_.rho[i] = rhoh_[i] + hdt * p_.drho[i];
-        p_.p[i] = fp_.eos[p_.material[i]].pressure(p_.rho[i]);
+        const std::int32_t k = p_.kind[i];
+        if (!hasOwnDensity(k)) continue;
+        if (k != kFixedSolid) {
+            p_.vx[i] = vhx_[i] + hdt * p_.ax[i];
+            p_.vy[i] = vhy_[i] + hdt * p_.ay[i];
+            p_.vz[i] = vhz_[i] + hdt * p_.az[i];
+        }
+        if (continuity || k != kFluid) p_.rho[i] = rhoh_[i] + hdt * p_.drho[i];
+        p_.p[i] = fp_.eos[p_.material[i]].pressure(p_.rho[i]); // solids: replaced by correct()
     }
-    dom_->markModified(kGroupVelocity | kGroupPressure | (continuity ? kGroupDensity : 0u));
+    dom_->markModified(kGroupVelocity | kGroupPressure | (continuity || solids_ ? kGroupDensity : 0u));
     t_.integrate += now() - t1;
+    if (solids_) {
+        // solids: s = s_half + dt/2 ds_new, p = p(rho) floored at the apex, return mapping,
+        // plastic strain and yield flag
+        const double t2 = now();
+        solid_.correct(p_, fp_, hdt, static_cast<real>(dt));
+        dom_->markModified(kGroupStress | kGroupPressure);
+        t_.solid += now() - t2;
+    }
     st_.time += dt;
     st_.step += 1;
     ++steps_this_run_;
@@ -601,8 +666,8 @@ int Simulation::run() {
         std::printf("amalgam: done: %ld steps, t = %.6g s, wall %.2f s, %.3e particle-steps/s\n", st_.step, st_.time,
                     el, el > 0 ? particle_steps_ / el : 0.0);
         std::printf("amalgam: time split [s]: grid %.2f  density %.2f  walls %.2f  forces %.2f  integrate %.2f  "
-                    "checks %.2f  output %.2f\n",
-                    t_.grid, t_.density, t_.wall, t_.forces, t_.integrate, t_.checks, t_.output);
+                    "solid %.2f  checks %.2f  output %.2f\n",
+                    t_.grid, t_.density, t_.wall, t_.forces, t_.integrate, t_.solid, t_.checks, t_.output);
         std::printf("amalgam: parallel: %d ranks  step %.4e s  balance %.3f  particles %.3f  comm %.1f%%  "
                     "refresh %.1f%%  sent %.4e bytes/step/rank (refresh %.4e)  ghosts %.0f/rank  redistributions %ld  "
                     "rebalances %ld  [s: domain %.2f  halo %.2f  reduce %.2f]\n",

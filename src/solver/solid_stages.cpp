@@ -57,9 +57,11 @@ SolidStageParams makeSolidStageParams(const Config& cfg, const Kernel& kernel) {
         s.is_solid[m] = mc.solid.enabled;
         if (mc.solid.enabled) {
             s.mat[m] = solidParamsOf(mc.solid, s.dim);
+            s.correct[m] = mc.solid.kernel_correction;
             s.any_solid = true;
         }
     }
+    s.min_det = s.dim == 2 ? real(0.05) : real(0.01);
     s.pair.as_eps = cfg.sph.as_epsilon;
     s.pair.as_n = cfg.sph.as_n;
     s.pair.w_dx = kernel.W(cfg.sph.dx);
@@ -71,6 +73,7 @@ SolidView solidView(Particles& p) {
     return SolidView{SymField{{p.sxx.data(), p.sxy.data(), p.sxz.data(), p.syy.data(), p.syz.data(), p.szz.data()}},
                      SymField{{p.dsxx.data(), p.dsxy.data(), p.dsxz.data(), p.dsyy.data(), p.dsyz.data(), p.dszz.data()}},
                      SymField{{p.rxx.data(), p.rxy.data(), p.rxz.data(), p.ryy.data(), p.ryz.data(), p.rzz.data()}},
+                     SymField{{p.bxx.data(), p.bxy.data(), p.bxz.data(), p.byy.data(), p.byz.data(), p.bzz.data()}},
                      p.eps_p.data(), p.yielded.data()};
 }
 
@@ -122,6 +125,27 @@ void SolidStages::predict(Particles& p, const FluidParams& F, const real* rho_ha
     }
 }
 
+std::size_t SolidStages::correction(Particles& p, const FluidParams& F, const CellGridView& g, const real* xs,
+                                   const real* ys, const real* zs) {
+    requireAllocated(p);
+    const long n = static_cast<long>(p.n_owned);
+    const FluidView V = fluidView(p);
+    const SolidView S = solidView(p);
+    const SolidStageParams& P = prm_;
+    long singular = 0;
+#pragma omp parallel for schedule(dynamic, 256) reduction(+ : singular)
+    for (long ii = 0; ii < n; ++ii) {
+        const auto i = static_cast<std::uint32_t>(ii);
+        SymTensor3 B = solid::symIdentity();
+        if (solid::isSolidKind(p.kind[i]) && P.correct[p.material[i]]) {
+            const SymTensor3 M = kernelMomentSum(F, V, g, xs, ys, zs, i);
+            if (!correctionMatrix(M, P.dim, P.min_det, B)) ++singular;
+        }
+        S.B.set(i, B);
+    }
+    return static_cast<std::size_t>(singular);
+}
+
 void SolidStages::forces(Particles& p, const FluidParams& F, const CellGridView& g, const real* xs, const real* ys,
                          const real* zs, bool continuity) {
     requireAllocated(p);
@@ -140,7 +164,7 @@ void SolidStages::forces(Particles& p, const FluidParams& F, const CellGridView&
             p.drho[i] = 0;
             continue;
         }
-        const SolidForceAccum acc = solidForceSum(F, P, V, S.s, S.R, g, xs, ys, zs, i);
+        const SolidForceAccum acc = solidForceSum(F, P, V, S.s, S.R, S.B, g, xs, ys, zs, i);
         if (movesKind(k)) {
             p.ax[i] = acc.f.a.x + F.g.x;
             p.ay[i] = acc.f.a.y + F.g.y;
@@ -148,8 +172,9 @@ void SolidStages::forces(Particles& p, const FluidParams& F, const CellGridView&
         } else {
             p.ax[i] = p.ay[i] = p.az[i] = 0;
         }
-        p.drho[i] = continuity ? acc.f.drho : 0;
-        if (solid::isSolidKind(k)) {
+        const bool solid_i = solid::isSolidKind(k);
+        p.drho[i] = (continuity || solid_i) ? acc.f.drho : 0; // solids always integrate their density
+        if (solid_i) {
             const int m = p.material[i];
             real lam = 0;
             const SymTensor3 ds = solid::deviatoricStressRate(S.s.get(i), p.p[i], acc.L, P.mat[m], &lam);

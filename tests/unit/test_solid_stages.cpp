@@ -83,10 +83,13 @@ struct Block {
         }
         return true;
     }
+    std::size_t uncorrected{0};
     void forces() {
         const CellGridView g = cells.indexView();
+        uncorrected = stages.correction(p, F, g, cells.sortedX(), cells.sortedY(), cells.sortedZ());
         stages.forces(p, F, g, cells.sortedX(), cells.sortedY(), cells.sortedZ(), true);
     }
+    bool corrected(std::size_t i) const { return !(p.bxx[i] == 1 && p.byy[i] == 1 && p.bxy[i] == 0); }
     SymTensor3 s(std::size_t i) const { return SymTensor3{p.sxx[i], p.sxy[i], p.sxz[i], p.syy[i], p.syz[i], p.szz[i]}; }
     SymTensor3 ds(std::size_t i) const {
         return SymTensor3{p.dsxx[i], p.dsxy[i], p.dsxz[i], p.dsyy[i], p.dsyz[i], p.dszz[i]};
@@ -164,51 +167,61 @@ TEST_CASE("solid stages: pressure is Tait, floored at the cone apex with tension
 
 TEST_CASE("solid stages: uniform straining of a block gives the Hooke stress rate 2G dev(eps_dot)", "[solid][stages]") {
     for (int dim : {2, 3}) {
-        Block B(dim, dim == 3 ? 11 : 21, "preset: elastic_jelly");
-        // uniaxial compression along x, plus shear and a rotation: v = A x
-        double A[3][3] = {{-2.0, 0.6, 0.0}, {-0.2, 0.0, 0.0}, {0.0, 0.0, 0.0}};
-        if (dim == 3) { A[0][2] = 0.3; A[2][1] = -0.5; A[2][2] = 0.4; }
-        for (std::size_t k = 0; k < B.p.n_owned; ++k) {
-            B.p.vx[k] = A[0][0] * B.p.x[k] + A[0][1] * B.p.y[k] + A[0][2] * B.p.z[k];
-            B.p.vy[k] = A[1][0] * B.p.x[k] + A[1][1] * B.p.y[k] + A[1][2] * B.p.z[k];
-            B.p.vz[k] = A[2][0] * B.p.x[k] + A[2][1] * B.p.y[k] + A[2][2] * B.p.z[k];
-        }
-        B.stages.predict(B.p, B.F, nullptr, 0);
-        B.forces();
-        const solid::SolidParams& prm = B.stages.params().mat[0];
-        std::size_t checked = 0;
-        for (std::size_t i = 0; i < B.p.n_owned; ++i) {
-            if (!B.interior(i)) continue;
-            ++checked;
-            // exact: L_i = A M_i on the lattice; with s = 0 the rate is 2G dev(sym(L))
-            const Mat3 L = mul(A, B.moment(i));
-            const SymTensor3 expect = solid::symScale(2 * prm.G, solid::deviator(solid::symPart(L)));
+        for (bool corr : {true, false}) {
+            Block B(dim, dim == 3 ? 11 : 21, std::string("preset: elastic_jelly, kernel_correction: ") + (corr ? "true" : "false"));
+            // uniaxial compression along x, plus shear and a rotation: v = A x
+            double A[3][3] = {{-2.0, 0.6, 0.0}, {-0.2, 0.0, 0.0}, {0.0, 0.0, 0.0}};
+            if (dim == 3) { A[0][2] = 0.3; A[2][1] = -0.5; A[2][2] = 0.4; }
+            for (std::size_t k = 0; k < B.p.n_owned; ++k) {
+                B.p.vx[k] = A[0][0] * B.p.x[k] + A[0][1] * B.p.y[k] + A[0][2] * B.p.z[k];
+                B.p.vy[k] = A[1][0] * B.p.x[k] + A[1][1] * B.p.y[k] + A[1][2] * B.p.z[k];
+                B.p.vz[k] = A[2][0] * B.p.x[k] + A[2][1] * B.p.y[k] + A[2][2] * B.p.z[k];
+            }
+            B.stages.predict(B.p, B.F, nullptr, 0);
+            B.forces();
+            const solid::SolidParams& prm = B.stages.params().mat[0];
             Mat3 Aid{};
             for (int a = 0; a < 3; ++a)
                 for (int b = 0; b < 3; ++b) Aid(a, b) = A[a][b];
             const SymTensor3 ideal = solid::symScale(2 * prm.G, solid::deviator(solid::symPart(Aid)));
-            const SymTensor3 got = B.ds(i);
             const double scale = solid::symNorm(ideal);
-            INFO("dim " << dim << " particle " << i);
-            CHECK(solid::symNorm(solid::symSub(got, expect)) < 1e-10 * scale);
-            // and M = I to within the lattice's kernel error (Wendland C2 at h = 1.3 dx:
-            // M = 0.974 I in 2D, 0.979 I in 3D)
-            CHECK(solid::symNorm(solid::symSub(got, ideal)) < 0.03 * scale);
-            // a uniform (zero) stress state gives no stress force; pressure 0 at rest density:
-            // the acceleration is zero in the interior
-            CHECK(std::abs(B.p.ax[i]) < 1e-9);
-            CHECK(std::abs(B.p.ay[i]) < 1e-9);
-            // continuity: drho = -rho div v M-weighted
-            double divL = 0;
-            for (int a = 0; a < 3; ++a) divL += L(a, a);
-            CHECK(B.p.drho[i] == Approx(-1000 * divL).epsilon(1e-9));
+            std::size_t checked = 0, surface = 0;
+            if (corr) CHECK(B.uncorrected == 0); // a block's corners still have det(M) > min_det
+            for (std::size_t i = 0; i < B.p.n_owned; ++i) {
+                INFO("dim " << dim << (corr ? " corrected" : " plain") << " particle " << i);
+                const SymTensor3 got = B.ds(i);
+                if (corr) {
+                    // first-order consistent: L = A exactly, at every particle (surfaces too)
+                    REQUIRE(B.corrected(i));
+                    CHECK(solid::symNorm(solid::symSub(got, ideal)) < 1e-10 * scale);
+                    surface += B.interior(i) ? 0 : 1;
+                    continue;
+                }
+                if (!B.interior(i)) continue;
+                ++checked;
+                // plain sums: L_i = A M_i on the lattice; with s = 0 the rate is 2G dev(sym(L))
+                const Mat3 L = mul(A, B.moment(i));
+                const SymTensor3 expect = solid::symScale(2 * prm.G, solid::deviator(solid::symPart(L)));
+                CHECK(solid::symNorm(solid::symSub(got, expect)) < 1e-10 * scale);
+                // and M = I to within the lattice's kernel error (Wendland C2 at h = 1.3 dx:
+                // M = 0.974 I in 2D, 0.979 I in 3D)
+                CHECK(solid::symNorm(solid::symSub(got, ideal)) < 0.03 * scale);
+                // a uniform (zero) stress state gives no stress force; pressure 0 at rest
+                // density: the acceleration is zero in the interior
+                CHECK(std::abs(B.p.ax[i]) < 1e-9);
+                CHECK(std::abs(B.p.ay[i]) < 1e-9);
+                // continuity: drho = sum m_j v_ij . gradW_ij = -rho tr(A M)
+                double divL = 0;
+                for (int a = 0; a < 3; ++a) divL += L(a, a);
+                CHECK(B.p.drho[i] == Approx(-1000 * divL).epsilon(1e-9));
+            }
+            CHECK((corr ? surface : checked) > 0);
         }
-        CHECK(checked > 0);
     }
 }
 
-TEST_CASE("solid stages: a rigid rotation rotates a uniform stress by the Jaumann rate", "[solid][stages]") {
-    Block B(3, 11, "preset: elastic_jelly");
+TEST_CASE("solid stages: a rigid rotation only rotates the stress (Jaumann), also at the surface", "[solid][stages]") {
+    Block B(3, 9, "preset: elastic_jelly");
     const double w = 3.0; // v = w e_z x r
     const SymTensor3 s0{400, 150, -60, -100, 80, -300};
     for (std::size_t k = 0; k < B.p.n_owned; ++k) {
@@ -218,23 +231,30 @@ TEST_CASE("solid stages: a rigid rotation rotates a uniform stress by the Jauman
     }
     B.stages.predict(B.p, B.F, nullptr, 0);
     B.forces();
-    // exact: L = A M on the lattice (A the rotation's gradient), s_dot = 2G dev(sym L) + Omega s - s Omega
-    const double A[3][3] = {{0, -w, 0}, {w, 0, 0}, {0, 0, 0}};
-    const std::size_t i = B.center();
-    const Mat3 L = mul(A, B.moment(i));
-    const solid::SolidParams& prm = B.stages.params().mat[0];
-    const SymTensor3 expect = solid::symAdd(solid::symScale(2 * prm.G, solid::deviator(solid::symPart(L))),
-                                            solid::jaumannTerm(solid::skewPart(L), s0));
-    const SymTensor3 got = B.ds(i);
-    CHECK(solid::symNorm(solid::symSub(got, expect)) < 1e-10 * solid::symNorm(expect));
-    // the spin part is the rigid rotation's to within the lattice error
     Mat3 W{};
     W(0, 1) = -w; W(1, 0) = w;
     const SymTensor3 jaumann = solid::jaumannTerm(W, s0);
-    const SymTensor3 spin_part = solid::jaumannTerm(solid::skewPart(L), s0);
-    CHECK(solid::symNorm(solid::symSub(spin_part, jaumann)) < 0.03 * solid::symNorm(jaumann)); // M = 0.979 I
-    // |s| is unchanged by the spin part: s : (Omega s - s Omega) = 0
-    CHECK(std::abs(solid::ddot(s0, spin_part)) < 1e-12 * solid::symNorm(s0) * solid::symNorm(jaumann));
+    // the corrected velocity gradient of a rigid rotation is the spin exactly: no strain rate
+    for (std::size_t i = 0; i < B.p.n_owned; ++i) {
+        INFO("particle " << i);
+        CHECK(solid::symNorm(solid::symSub(B.ds(i), jaumann)) < 1e-10 * solid::symNorm(jaumann));
+    }
+    // |s| is unchanged by the rate: s : (Omega s - s Omega) = 0
+    CHECK(std::abs(solid::ddot(s0, jaumann)) < 1e-12 * solid::symNorm(s0) * solid::symNorm(jaumann));
+    // the plain sums see a spurious strain rate at the surface (what spins a cube apart)
+    Block P(3, 9, "preset: elastic_jelly, kernel_correction: false");
+    for (std::size_t k = 0; k < P.p.n_owned; ++k) {
+        P.p.vx[k] = -w * P.p.y[k];
+        P.p.vy[k] = w * P.p.x[k];
+        P.setS(k, s0);
+    }
+    P.stages.predict(P.p, P.F, nullptr, 0);
+    P.forces();
+    const solid::SolidParams& prm = P.stages.params().mat[0];
+    double worst = 0;
+    for (std::size_t i = 0; i < P.p.n_owned; ++i)
+        worst = std::max(worst, solid::symNorm(solid::symSub(P.ds(i), jaumann)));
+    CHECK(worst > 0.05 * 2 * prm.G * w); // a strain rate of > 5 % of the spin somewhere
 }
 
 TEST_CASE("solid stages: after a step every sand particle lies on or inside the cone", "[solid][stages]") {
@@ -292,9 +312,8 @@ TEST_CASE("solid stages: pure shear past yield follows the elastic-perfectly-pla
     REQUIRE(prm.alpha == 0.0);
     const std::size_t i = B.center();
     const double dt = 2e-5;
-    // the lattice's strain rate at i
-    double A[3][3] = {{0, a, 0}, {a, 0, 0}, {0, 0, 0}};
-    const SymTensor3 edot = solid::deviator(solid::symPart(mul(A, B.moment(i))));
+    // the strain rate (exact with the kernel correction)
+    const SymTensor3 edot = solid::deviator(solid::symMake(0, a, 0, 0, 0, 0));
     const double ry = prm.gamma_dp; // yield: sqrt(J2) = gamma_dp
     const double rate_q = 2 * prm.G * std::sqrt(0.5 * edot.ddot_self()); // d sqrt(J2)/dt while elastic
     const double t_y = ry / rate_q;

@@ -24,6 +24,7 @@
 #include <amalgam/neighbor/cell_list.hpp>
 #include <amalgam/particles/particles.hpp>
 #include <amalgam/solver/run_state.hpp>
+#include <amalgam/solver/solid_stages.hpp>
 
 #include <memory>
 #include <stdexcept>
@@ -43,6 +44,7 @@ enum ExitCode : int { kExitOk = 0, kExitFailure = 1, kExitBadInput = 2, kExitUns
 
 struct StepTimings {
     double grid{0}, density{0}, wall{0}, forces{0}, integrate{0}, checks{0}, output{0};
+    double solid{0};   //!< solid predict and correct stages (their neighbour pass is in forces)
     double domain{0};  //!< migration, rebalancing, owned sort, ghost rebuild
     double halo{0};    //!< ghost refreshes
     double reduce{0};  //!< global reductions of the checks and the time step
@@ -59,6 +61,11 @@ constexpr unsigned kWallGhostReads = kGroupPosition | kGroupDensity | kGroupPres
 //! Fluid forces: every fluid field, plus the wall no-slip velocity of wall neighbours.
 constexpr unsigned kForceGhostReads = kGroupPosition | kGroupVelocity | kGroupDensity | kGroupPressure |
                                       kGroupMass | kGroupStatic | kGroupWallVelocity;
+//! Forces with solids (one fused pass, solid_stages.hpp): the fluid groups plus s and R.
+//! Only decks with a solid material use it; no fluid-only stage names kGroupStress.
+constexpr unsigned kSolidForceGhostReads = kForceGhostReads | kSolidExtraGhostReads;
+static_assert(((kIndexGhostReads | kDensityGhostReads | kWallGhostReads | kForceGhostReads) & kGroupStress) == 0,
+              "fluid-only stages must not refresh solid fields");
 
 //! Cost of a wall particle relative to a fluid particle, for the load balance.
 constexpr double kWallCostWeight = 0.15;
@@ -92,6 +99,10 @@ public:
     //! Returns an ExitCode. Writes outputs and checkpoints on the way.
     int run();
 
+    //! Re-evaluates forces, rates and the time step at the current state, for a caller that
+    //! changed particle fields after initialize() (e.g. a test setting an initial velocity).
+    void refresh();
+
     //! Steps (no outputs) until the simulated time reaches `t_target` exactly (the last
     //! step is shortened). Throws InstabilityError like step().
     void advance(double t_target);
@@ -107,6 +118,8 @@ public:
     const FluidParams& fluidParams() const { return fp_; }
     DomainComm& domain() { return *dom_; }
     const CellList& cells() const { return cells_; }
+    //! The solid stages (enabled() false for a deck without solid materials).
+    const SolidStages& solidStages() const { return solid_; }
     //! Neighbour skin [m]: ghosts reach kernel support + skin; redistribute when a particle may
     //! move more than skin / 2 since the last ghost rebuild.
     real skin() const { return skin_; }
@@ -121,6 +134,9 @@ public:
     void rebuildNeighbors();
     void computeDensitySummation();
     void computeWalls();
+    //! Solid stage 1 (predict; hdt = 0 without a step): pressure, s*, R of owned solids.
+    void computeSolidPredict(const real* rho_half, real hdt);
+    //! Forces. With solids: the kernel-correction pass, then one fused pass (solid_stages.hpp).
     void computeForces();
     double computeTimeStep(std::string& limiter) const;
 
@@ -149,6 +165,9 @@ private:
     RunState st_backup_;
     CellList cells_;
     FluidParams fp_;
+    SolidStages solid_;
+    bool solids_{false};       //!< a material is a solid: Particles::solid_enabled, solid stages on
+    double c_signal_{0};       //!< largest signal speed max(c0, c_P) of the materials
     std::unique_ptr<DomainComm> dom_;
     std::unique_ptr<ParticleWriter> writer_;
     std::vector<real> vhx_, vhy_, vhz_, rhoh_; //!< half-step velocity and density (scratch)

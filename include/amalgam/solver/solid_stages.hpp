@@ -9,11 +9,20 @@
 //!     p(rho_half); s* = s_half + dt/2 ds, return-mapped at p* = p(rho*); the solid's pressure
 //!     p* (Tait, clamped at the cone apex when tension cracking is on) and its artificial
 //!     stress R* = R(-p* I + s*, rho*) are stored. Writes kGroupStress and kGroupPressure.
-//!  2. forces (every owned particle, one neighbour pass; reads kSolidForceGhostReads): the
+//!  2a. kernel correction (owned solids, after the walls; reads positions, masses, densities):
+//!     M_i = sum_j V_j (x_j - x_i) (x) gradW_ij over solid and wall neighbours and its inverse
+//!     B_i (identity where the material has kernel_correction off or M is near singular).
+//!     Writes kGroupStress (B travels with s and R).
+//!  2b. forces (every owned particle, one neighbour pass; reads kSolidForceGhostReads): the
 //!     fluid pair terms (pressure, artificial viscosity, laminar viscosity, continuity) plus
-//!     the stress part (s_i/rho_i^2 + s_j/rho_j^2 + f^n (R_i + R_j)) for pairs with a solid,
-//!     and for solids the velocity gradient L_i, from which ds_i = s_dot(s*, p*, L_i) and the
-//!     plastic multiplier. Fixed solids get ds and drho but no acceleration.
+//!     the stress part for pairs with a solid. Between a solid i and a solid or wall j the
+//!     whole stress sigma = -p I + s uses the corrected gradients,
+//!       a_i += m_j (sigma_i / rho_i^2 . B_i gradW_ij + sigma_j / rho_j^2 . B_j gradW_ij)
+//!     (B_wall = I; antisymmetric in i, j, so momentum is conserved), plus Monaghan's
+//!     artificial stress m_j f^n (R_i + R_j) . gradW_ij; a solid next to a fluid uses the
+//!     plain sums. For solids the velocity gradient L_i = sum_j V_j (v_j - v_i) (x) B_i gradW_ij
+//!     gives ds_i = s_dot(s*, p*, L_i) and the plastic multiplier. Fixed solids get ds and
+//!     drho but no acceleration.
 //!  3. correct (owned solids, after the second velocity kick): s = s_half + dt/2 ds_new,
 //!     p = p(rho_new), return mapping; eps_p += lambda_dot dt / sqrt3 + return-map increments;
 //!     yielded = 1 when the flow rule or a return mapping was active during the step.
@@ -36,8 +45,10 @@
 
 namespace amalgam {
 
-//! Ghost groups the fused force pass reads beyond the fluid force pass: s and R.
+//! Ghost groups the fused force pass reads beyond the fluid force pass: s, R and B.
 constexpr unsigned kSolidExtraGhostReads = kGroupStress;
+//! Ghost groups the kernel-correction pass reads: neighbour positions, volumes m/rho, kinds.
+constexpr unsigned kSolidCorrectionGhostReads = kGroupPosition | kGroupDensity | kGroupMass | kGroupStatic;
 
 //! Particle kinds that move with the velocity (kick, drift).
 AMALGAM_HD_INLINE bool movesKind(std::int32_t k) { return k == kFluid || k == kSolid; }
@@ -51,6 +62,12 @@ struct SolidStageParams {
     bool any_solid{false};
     bool is_solid[kMaxMaterials]{};
     solid::SolidParams mat[kMaxMaterials];
+    bool correct[kMaxMaterials]{}; //!< kernel gradient correction on for the material
+    //! The correction is applied where det(M) exceeds this; makeSolidStageParams sets 0.05 in
+    //! 2D, 0.01 in 3D. On a lattice at h = 1.3 dx (Wendland C2) det(M) is 0.95 / 0.94 inside,
+    //! 0.37 / 0.29 at a flat surface, 0.13 / 0.023 at a corner (2D / 3D); 0 with fewer
+    //! neighbours than dimensions.
+    real min_det{real(0.05)};
     solid::SolidPairParams pair; //!< artificial stress epsilon, n, W(dx)
 };
 
@@ -67,7 +84,7 @@ SolidStageParams makeSolidStageParams(const Config& cfg, const Kernel& kernel);
 
 //! Raw pointers to the solid fields (host or device memory).
 struct SolidView {
-    solid::SymField s, ds, R;
+    solid::SymField s, ds, R, B;
     real* eps_p;
     std::int32_t* yielded;
 };
@@ -119,38 +136,104 @@ AMALGAM_HD_INLINE real solidCorrectParticle(const solid::SolidParams& prm, const
     return solid::plasticStrainIncrementFlow(lambda_dot, dt) + r.dep;
 }
 
+//! Kernel moment M_i = sum_j V_j (x_j - x_i) (x) gradW_ij (symmetric, as gradW is along
+//! x_ij) over the solid and wall neighbours of particle i: L = A M for v = A x.
+AMALGAM_HD_INLINE SymTensor3 kernelMomentSum(const FluidParams& F, const FluidView& V, const CellGridView& g,
+                                             const real* xs, const real* ys, const real* zs, std::uint32_t i) {
+    SymTensor3 M;
+    forEachNeighborAt(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, F.support2,
+                      [&](std::uint32_t j, const Vec3& xij, real r2) {
+                          const std::int32_t kj = V.kind[j];
+                          if (!(solid::isSolidKind(kj) || kj == kBoundary)) return;
+                          const real r = std::sqrt(r2);
+                          // V_j (x_j - x_i) (x) gradW = -V_j W'(r)/r x_ij (x) x_ij
+                          const real c = r > 0 ? -V.m[j] / V.rho[j] * F.kernel.dWdr(r) / r : real(0);
+                          M = solid::symAxpy(M, c, solid::symOuter(xij, xij));
+                      });
+    return M;
+}
+
+//! B = M^-1 when det(M) > min_det (2D: the xy block, B_zz = 1), else the identity.
+//! Returns whether the correction is applied.
+AMALGAM_HD_INLINE bool correctionMatrix(const SymTensor3& M, int dim, real min_det, SymTensor3& B) {
+    B = solid::symIdentity();
+    if (dim == 2) {
+        const real det = M.xx * M.yy - M.xy * M.xy;
+        if (!(det > min_det)) return false;
+        B.xx = M.yy / det;
+        B.yy = M.xx / det;
+        B.xy = -M.xy / det;
+        return true;
+    }
+    const real c00 = M.yy * M.zz - M.yz * M.yz;
+    const real c01 = M.yz * M.xz - M.xy * M.zz;
+    const real c02 = M.xy * M.yz - M.yy * M.xz;
+    const real det = M.xx * c00 + M.xy * c01 + M.xz * c02;
+    if (!(det > min_det)) return false;
+    const real id = real(1) / det;
+    B.xx = c00 * id;
+    B.xy = c01 * id;
+    B.xz = c02 * id;
+    B.yy = (M.xx * M.zz - M.xz * M.xz) * id;
+    B.yz = (M.xy * M.xz - M.xx * M.yz) * id;
+    B.zz = (M.xx * M.yy - M.xy * M.xy) * id;
+    return true;
+}
+
 //! Result of the fused force pass for one particle.
 struct SolidForceAccum {
     FluidAccum f;   //!< acceleration (without gravity) and density rate
-    Mat3 L;         //!< velocity gradient (solids only)
+    Mat3 L;         //!< velocity gradient, uncorrected sum (solids only; times B_i afterwards)
 };
 
-//! Stage 2's neighbour sum for particle i of any kind that moves or carries stress (fluid,
-//! solid, fixed solid): fluidPair for every neighbour; stressPair when i or j is a solid;
-//! velocityGradientPair for a solid i.
+//! Stage 2b's contribution of neighbour j to particle i of any kind that moves or carries
+//! stress (fluid, solid, fixed solid). `bi` is B_i (identity for non-solids).
 AMALGAM_HD_INLINE void solidForcePair(const FluidParams& F, const SolidStageParams& S, const FluidView& V,
-                                      const solid::SymField& s, const solid::SymField& R, std::uint32_t i,
-                                      bool solid_i, std::uint32_t j, const Vec3& xij, real r2, SolidForceAccum& acc) {
+                                      const solid::SymField& s, const solid::SymField& R, const solid::SymField& B,
+                                      std::uint32_t i, bool solid_i, const SymTensor3& bi, std::uint32_t j,
+                                      const Vec3& xij, real r2, SolidForceAccum& acc) {
+    // continuity, pressure (plain), artificial and laminar viscosity
     fluidPair(F, V, i, j, xij, r2, acc.f);
-    const bool solid_j = solid::isSolidKind(V.kind[j]);
+    const std::int32_t kj = V.kind[j];
+    const bool solid_j = solid::isSolidKind(kj);
     if (!(solid_i || solid_j)) return;
     const real r = std::sqrt(r2);
     const Vec3 gw = F.kernel.gradW(xij, r);
-    solid::stressPair(S.pair, F.kernel, V, s, R, i, j, r, gw, acc.f.a);
-    if (solid_i) solid::velocityGradientPair(V, i, j, gw, acc.L);
+    if (solid_i && (solid_j || kj == kBoundary)) {
+        // corrected stress terms: sigma_i/rho_i^2 . B_i gw + sigma_j/rho_j^2 . B_j gw
+        const Vec3 gi = bi * gw;
+        const Vec3 gj = solid_j ? B.get(j) * gw : gw;
+        const real inv2i = real(1) / (V.rho[i] * V.rho[i]), inv2j = real(1) / (V.rho[j] * V.rho[j]);
+        const real mj = V.m[j];
+        // fluidPair added -m_j (p_i/rho_i^2 + p_j/rho_j^2) gw: replace it by the corrected form
+        acc.f.a += (mj * V.p[i] * inv2i) * (gw - gi) + (mj * V.p[j] * inv2j) * (gw - gj);
+        const SymTensor3 si = s.get(i);
+        acc.f.a += (mj * inv2i) * (si * gi);
+        if (solid_j) acc.f.a += (mj * inv2j) * (s.get(j) * gj);
+        if (solid_j && S.pair.as_eps > 0) {
+            const real f = solid::artificialStressFactor(F.kernel.W(r), S.pair.w_dx, S.pair.as_n);
+            acc.f.a += (mj * f) * (solid::symAdd(R.get(i), R.get(j)) * gw);
+        }
+        solid::velocityGradientPair(V, i, j, gw, acc.L);
+    } else {
+        // a solid and a fluid: the plain sums (the fluid's s is 0, no artificial stress)
+        solid::stressPair(S.pair, F.kernel, V, s, R, i, j, r, gw, acc.f.a);
+    }
 }
 
-/// The whole neighbour loop of stage 2 for one particle; returns the accumulators.
+//! The whole neighbour loop of stage 2b for one particle; returns the accumulators.
 AMALGAM_HD_INLINE SolidForceAccum solidForceSum(const FluidParams& F, const SolidStageParams& S, const FluidView& V,
                                                 const solid::SymField& s, const solid::SymField& R,
-                                                const CellGridView& g, const real* xs, const real* ys,
-                                                const real* zs, std::uint32_t i) {
+                                                const solid::SymField& B, const CellGridView& g, const real* xs,
+                                                const real* ys, const real* zs, std::uint32_t i) {
     SolidForceAccum acc;
     const bool solid_i = solid::isSolidKind(V.kind[i]);
+    const SymTensor3 bi = solid_i ? B.get(i) : solid::symIdentity();
     forEachNeighborAt(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, F.support2,
                       [&](std::uint32_t j, const Vec3& xij, real r2) {
-                          solidForcePair(F, S, V, s, R, i, solid_i, j, xij, r2, acc);
+                          solidForcePair(F, S, V, s, R, B, i, solid_i, bi, j, xij, r2, acc);
                       });
+    if (solid_i) acc.L = solid::matMul(acc.L, solid::toMat3(bi));
     return acc;
 }
 
@@ -172,9 +255,16 @@ public:
     //! kGroupPressure modified.
     void predict(Particles& p, const FluidParams& F, const real* rho_half, real hdt);
 
+    //! Stage 2a: B of the owned particles (identity for non-solids and where off / singular).
+    //! Ghosts must hold positions, masses, densities, kinds. The caller marks kGroupStress.
+    //! Returns the number of owned solids left uncorrected (near-singular M).
+    std::size_t correction(Particles& p, const FluidParams& F, const CellGridView& g, const real* xs, const real* ys,
+                           const real* zs);
+
     //! Stage 2 over every owned particle (fluids too: they feel the solids' stress). Writes
-    //! a (with gravity; 0 for walls and fixed solids), drho (when `continuity`), ds and the
-    //! multiplier of solids. Ghosts must hold the kGroupStress and force groups.
+    //! a (with gravity; 0 for walls and fixed solids), drho (fluids when `continuity`; solids
+    //! always: they integrate their density whatever sph.density says), ds and the multiplier
+    //! of solids. Ghosts must hold the kGroupStress and force groups.
     void forces(Particles& p, const FluidParams& F, const CellGridView& g, const real* xs, const real* ys,
                 const real* zs, bool continuity);
 
