@@ -1,6 +1,7 @@
 // amalgam: command-line entry point.
 //
-//   amalgam DECK.yaml [--set key.path=value]... [--restart CHECKPOINT.h5] [--device cpu|cuda]
+//   amalgam DECK.yaml [--set key.path=value]... [--restart CHECKPOINT.h5] [--device auto|cpu|cuda]
+//   (auto, the default: the GPU when one is present and the deck runs there, else the CPU)
 //   amalgam check DECK.yaml [--set key.path=value]...
 //   mpirun -np N amalgam DECK.yaml
 //
@@ -23,7 +24,7 @@
 namespace {
 
 const char* kUsage =
-    "usage: amalgam DECK.yaml [--set key.path=value]... [--restart CHECKPOINT.h5] [--device cpu|cuda]\n"
+    "usage: amalgam DECK.yaml [--set key.path=value]... [--restart CHECKPOINT.h5] [--device auto|cpu|cuda]\n"
     "       amalgam check DECK.yaml [--set key.path=value]...\n"
     "       amalgam --version | --help\n"
     "Run with MPI: mpirun -np N amalgam DECK.yaml\n";
@@ -33,7 +34,7 @@ struct Args {
     std::string deck;
     std::vector<std::string> overrides;
     std::string restart;
-    std::string device{"cpu"};
+    std::string device{"auto"}; //!< auto: cuda when a GPU is present and the deck runs there
 };
 
 // Returns an empty string on success, else the error message.
@@ -60,7 +61,8 @@ std::string parseArgs(int argc, char** argv, Args& a, bool& exit_now) {
         else return "more than one deck given ('" + a.deck + "' and '" + s + "')";
     }
     if (a.deck.empty()) return "no deck given";
-    if (a.device != "cpu" && a.device != "cuda") return "--device must be cpu or cuda, got '" + a.device + "'";
+    if (a.device != "cpu" && a.device != "cuda" && a.device != "auto")
+        return "--device must be cpu, cuda or auto, got '" + a.device + "'";
     return "";
 }
 
@@ -116,12 +118,6 @@ int realMain(int argc, char** argv, const amalgam::Communicator& comm) {
         if (comm.isRoot()) std::fprintf(stderr, "%s\n", e.what());
         return kExitBadInput;
     }
-    if (args.device == "cuda") {
-        if (comm.isRoot())
-            std::fprintf(stderr, "amalgam: error: --device cuda: the CUDA backend does not run the solver yet; "
-                                 "use --device cpu\n");
-        return kExitBadInput;
-    }
     if (args.check_only) {
         if (comm.isRoot()) std::printf("%s: deck is valid\n", args.deck.c_str());
         return kExitOk;
@@ -135,6 +131,15 @@ int realMain(int argc, char** argv, const amalgam::Communicator& comm) {
     comm.barrier();
 
     Simulation sim(cfg, comm);
+    if (args.device != "cpu") {
+        const std::string why = sim.useCuda();
+        if (!why.empty() && args.device == "cuda") {
+            if (comm.isRoot()) std::fprintf(stderr, "amalgam: error: --device cuda: %s; use --device cpu\n", why.c_str());
+            return kExitBadInput;
+        }
+        if (!why.empty() && comm.isRoot() && why.rfind("no CUDA device", 0) != 0)
+            std::printf("amalgam: running on the CPU: %s\n", why.c_str());
+    }
     try {
         if (args.restart.empty()) sim.initialize();
         else sim.restart(args.restart);

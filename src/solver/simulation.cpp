@@ -1,4 +1,6 @@
 #include <amalgam/fluid/eos.hpp>
+#include <amalgam/gpu/cuda_fluid.hpp>
+#include <amalgam/gpu/time_step.hpp>
 #include <amalgam/io/checkpoint.hpp>
 #include <amalgam/io/particle_writer.hpp>
 #include <amalgam/scene/build.hpp>
@@ -106,6 +108,85 @@ void Simulation::initialize() {
     st_.dt = computeTimeStep(lim);
     st_.dt_first = st_.dt;
     limiter_ = lim;
+    if (want_gpu_) startGpu();
+}
+
+std::string Simulation::useCuda() {
+    std::string why;
+    if (!gpu::cudaDeviceAvailable(&why)) return "no CUDA device: " + why;
+    if (comm_.size() > 1) return "the CUDA backend runs one rank so far (this run has " + std::to_string(comm_.size()) + ")";
+    for (const auto& m : cfg_.materials)
+        if (m.solid.enabled) return "solid materials run on the CPU so far (material '" + m.name + "')";
+    for (bool per : cfg_.domain.periodic)
+        if (per) return "periodic domains run on the CPU so far";
+    want_gpu_ = true;
+    return "";
+}
+
+void Simulation::startGpu() {
+    gpu_ = std::make_unique<gpu::CudaFluidStepper>(cfg_, fp_);
+    gpu_->upload(p_);
+    host_fresh_ = true;
+    if (comm_.isRoot()) std::printf("amalgam: running on %s\n", gpu::cudaDeviceDescription().c_str());
+}
+
+void Simulation::syncFromGpu() {
+    if (!gpu_ || host_fresh_) return;
+    gpu_->download(p_);
+    host_fresh_ = true;
+    // on the GPU path the last state copied to the host is the last good state kept
+    backup_ = p_;
+    st_backup_ = st_;
+}
+
+void Simulation::stepGpu() {
+    const double dt = st_.dt;
+    const double t0 = now();
+    const gpu::StepReport r = gpu_->step(dt);
+    t_.forces += now() - t0;
+    host_fresh_ = false;
+    st_.time += dt;
+    st_.step += 1;
+    ++steps_this_run_;
+    particle_steps_ += static_cast<double>(gpu_->size());
+    const gpu::CheckResult& bad = !r.after_drift.ok() ? r.after_drift : r.after_step;
+    if (!bad.ok()) {
+        // name the particle from the failing device state, then fall back to the last copy
+        Particles now_p;
+        gpu_->download(now_p);
+        std::size_t i = 0;
+        while (i < now_p.n_owned && now_p.id[i] != bad.id) ++i;
+        const int dim = cfg_.domain.dim;
+        std::ostringstream o;
+        o << (!r.after_drift.ok() ? "after the drift" : "after the step") << ": ";
+        const std::string where = i < now_p.n_owned ? " at " + posStr(now_p, i, dim) : std::string();
+        if (bad.failure == gpu::CheckFailure::NonFinite)
+            o << "non-finite value (NaN/Inf) in particle id " << bad.id << where
+              << "; reduce time.cfl.* or raise the sound speed";
+        else if (bad.failure == gpu::CheckFailure::LeftDomain)
+            o << "particle id " << bad.id << " left the domain" << where
+              << "; the domain (domain.lower/upper) must enclose all walls and the flow";
+        else
+            o << "density of particle id " << bad.id << where << " is "
+              << (i < now_p.n_owned ? now_p.rho[i] : real(0)) << " kg/m^3 (limit checks.max_density_deviation = "
+              << cfg_.checks.max_density_deviation << ")";
+        o << " [GPU run: the last good state kept is the last output or checkpoint]";
+        host_fresh_ = true; // fail() writes the host copy, not the device state
+        fail(o.str());
+    }
+    std::string lim;
+    const double dt_new =
+        timeStepFromMaxima(cfg_, fp_, std::sqrt(r.maxima.vmax2), std::sqrt(r.maxima.amax2), lim);
+    if (st_.dt_first <= 0) st_.dt_first = dt_new;
+    if (dt_new < cfg_.checks.min_dt_ratio * st_.dt_first) {
+        std::ostringstream o;
+        o << "time step collapsed to " << dt_new << " s (limited by " << lim << "), below checks.min_dt_ratio = "
+          << cfg_.checks.min_dt_ratio << " times the first step " << st_.dt_first << " s";
+        host_fresh_ = true;
+        fail(o.str());
+    }
+    st_.dt = dt_new;
+    limiter_ = lim;
 }
 
 void Simulation::restart(const std::string& checkpoint) {
@@ -117,6 +198,7 @@ void Simulation::restart(const std::string& checkpoint) {
     rebuildNeighbors();
     check("restart state");
     limiter_ = "restart";
+    if (want_gpu_) startGpu();
 }
 
 void Simulation::redistribute() { redistributeWith(skin_); }
@@ -345,9 +427,16 @@ void Simulation::check(const char* where) {
             const real xd = d == 0 ? p_.x[i] : (d == 1 ? p_.y[i] : p_.z[i]);
             if (xd < cfg_.domain.lower[d] || xd > cfg_.domain.upper[d]) bad_dom = std::min(bad_dom, i);
         }
-        if (hasOwnDensity(p_.kind[i])) {
+        if (p_.kind[i] == kFluid) {
             const real rho0 = fp_.eos[p_.material[i]].rho0;
             if (std::abs(p_.rho[i] / rho0 - 1) > cfg_.checks.max_density_deviation) bad_rho = std::min(bad_rho, i);
+        } else if (hasOwnDensity(p_.kind[i])) {
+            // solids with tension cracking: only compression is checked; a granular solid that
+            // dilates or breaks up (grains flying off) loses density, and its pressure is floored
+            const int m = p_.material[i];
+            const real dev = p_.rho[i] / fp_.eos[m].rho0 - 1;
+            const bool cracks = solid_.params().mat[m].tension_cracking;
+            if ((cracks ? dev : std::abs(dev)) > cfg_.checks.max_density_deviation) bad_rho = std::min(bad_rho, i);
         }
     }
     std::string msg;
@@ -417,6 +506,10 @@ void Simulation::fail(const std::string& msg) {
 }
 
 void Simulation::step() {
+    if (gpu_) {
+        stepGpu();
+        return;
+    }
     const double step_t0 = now();
     const double comm_t0 = dom_->stats().time + t_.reduce;
     const double refresh_t0 = dom_->stats().time_refresh;
@@ -557,12 +650,14 @@ void Simulation::advance(double t_target) {
 }
 
 void Simulation::writeOutput() {
+    syncFromGpu();
     const double t0 = now();
     writer_->writeOutput(p_, st_);
     t_.output += now() - t0;
 }
 
 void Simulation::writeCheckpoint(const std::string& path) {
+    syncFromGpu();
     const double t0 = now();
     writer_->writeCheckpoint(p_, st_, path.empty() ? checkpointPath(cfg_) : path);
     t_.output += now() - t0;

@@ -98,6 +98,17 @@ TEST_CASE("command-line errors give exit code 2 and the usage", "[deck][cli]") {
     INFO(r.out);
     CHECK(r.code == 2);
     CHECK(r.out.find("sph.kernel") != std::string::npos);
+    // --device cuda: runs on a GPU where there is one, else a clear error before any work
+    r = runAmalgam(kDam + kCoarse + " --set time.end=0.01 --device cuda --set output.dir=devcuda", "devcuda");
+    INFO(r.out);
+    if (r.code == 0) CHECK(r.out.find("running on") != std::string::npos);
+    else {
+        CHECK(r.code == 2);
+        CHECK(r.out.find("--device cuda: no CUDA device") != std::string::npos);
+    }
+    r = runAmalgam(kDam + " --device tpu", "devtpu");
+    CHECK(r.code == 2);
+    CHECK(r.out.find("--device must be cpu, cuda or auto") != std::string::npos);
     r = runAmalgam("--version", "version");
     CHECK(r.code == 0);
     CHECK(r.out.find("amalgam ") != std::string::npos);

@@ -33,6 +33,9 @@
 namespace amalgam {
 
 class ParticleWriter;
+namespace gpu {
+class CudaFluidStepper;
+}
 
 //! Thrown when a run-time check fails; the last good state has been written.
 struct InstabilityError : std::runtime_error {
@@ -89,6 +92,12 @@ class Simulation {
 public:
     Simulation(const Config& cfg, const Communicator& comm);
     ~Simulation();
+
+    //! Run the steps on the GPU (CUDA backend). Call before initialize() / restart().
+    //! Returns an empty string, or why the GPU path cannot run this deck here (no device, more
+    //! than one rank, solid materials, periodic domains: those run on the CPU so far).
+    std::string useCuda();
+    bool onGpu() const { return want_gpu_; }
 
     //! Build the particles from the deck and evaluate the first forces.
     void initialize();
@@ -170,6 +179,12 @@ private:
     double c_signal_{0};       //!< largest signal speed max(c0, c_P) of the materials
     std::unique_ptr<DomainComm> dom_;
     std::unique_ptr<ParticleWriter> writer_;
+    bool want_gpu_{false};
+    std::unique_ptr<gpu::CudaFluidStepper> gpu_; //!< device-resident state when on the GPU
+    bool host_fresh_{true};                      //!< p_ holds the device state
+    void startGpu();                              //!< upload p_ and take over the steps
+    void stepGpu();
+    void syncFromGpu();                           //!< download into p_ (and keep it as the backup)
     std::vector<real> vhx_, vhy_, vhz_, rhoh_; //!< half-step velocity and density (scratch)
     std::vector<real> xref_, yref_, zref_;     //!< owned positions at the last ghost rebuild
     real skin_{0}, skin_used_{0};
