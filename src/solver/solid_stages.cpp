@@ -137,9 +137,12 @@ std::size_t SolidStages::correction(Particles& p, const FluidParams& F, const Ce
     for (long ii = 0; ii < n; ++ii) {
         const auto i = static_cast<std::uint32_t>(ii);
         SymTensor3 B = solid::symIdentity();
-        if (solid::isSolidKind(p.kind[i]) && P.correct[p.material[i]]) {
+        const std::int32_t k = p.kind[i];
+        if (solid::isSolidKind(k) && P.correct[p.material[i]]) {
             const SymTensor3 M = kernelMomentSum(F, V, g, xs, ys, zs, i);
             if (!correctionMatrix(M, P.dim, P.min_det, B)) ++singular;
+        } else if (k == kBoundary) {
+            S.s.set(i, wallStressSum(F, V, S.s, g, xs, ys, zs, i));
         }
         S.B.set(i, B);
     }

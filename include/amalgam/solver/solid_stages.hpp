@@ -9,10 +9,12 @@
 //!     p(rho_half); s* = s_half + dt/2 ds, return-mapped at p* = p(rho*); the solid's pressure
 //!     p* (Tait, clamped at the cone apex when tension cracking is on) and its artificial
 //!     stress R* = R(-p* I + s*, rho*) are stored. Writes kGroupStress and kGroupPressure.
-//!  2a. kernel correction (owned solids, after the walls; reads positions, masses, densities):
-//!     M_i = sum_j V_j (x_j - x_i) (x) gradW_ij over solid and wall neighbours and its inverse
-//!     B_i (identity where the material has kernel_correction off or M is near singular).
-//!     Writes kGroupStress (B travels with s and R).
+//!  2a. kernel correction and wall stress (owned particles, after the walls; reads positions,
+//!     masses, densities, s): for solids M_i = sum_j V_j (x_j - x_i) (x) gradW_ij over solid
+//!     and wall neighbours and its inverse B_i (identity where the material has
+//!     kernel_correction off or M is near singular); for walls the deviatoric stress of their
+//!     solid neighbours, Shepard-interpolated, s_w = sum_j s_j W_wj / sum_j W_wj (the wall's
+//!     pressure is Adami's, from the wall stage). Writes kGroupStress (B travels with s, R).
 //!  2b. forces (every owned particle, one neighbour pass; reads kSolidForceGhostReads): the
 //!     fluid pair terms (pressure, artificial viscosity, laminar viscosity, continuity) plus
 //!     the stress part for pairs with a solid. Between a solid i and a solid or wall j the
@@ -47,8 +49,10 @@ namespace amalgam {
 
 //! Ghost groups the fused force pass reads beyond the fluid force pass: s, R and B.
 constexpr unsigned kSolidExtraGhostReads = kGroupStress;
-//! Ghost groups the kernel-correction pass reads: neighbour positions, volumes m/rho, kinds.
-constexpr unsigned kSolidCorrectionGhostReads = kGroupPosition | kGroupDensity | kGroupMass | kGroupStatic;
+//! Ghost groups the kernel-correction / wall-stress pass reads: neighbour positions, volumes
+//! m/rho, kinds, and the solids' s.
+constexpr unsigned kSolidCorrectionGhostReads =
+    kGroupPosition | kGroupDensity | kGroupMass | kGroupStatic | kGroupStress;
 
 //! Particle kinds that move with the velocity (kick, drift).
 AMALGAM_HD_INLINE bool movesKind(std::int32_t k) { return k == kFluid || k == kSolid; }
@@ -153,6 +157,22 @@ AMALGAM_HD_INLINE SymTensor3 kernelMomentSum(const FluidParams& F, const FluidVi
     return M;
 }
 
+//! Shepard interpolation of the solid neighbours' deviatoric stress at wall particle w.
+AMALGAM_HD_INLINE SymTensor3 wallStressSum(const FluidParams& F, const FluidView& V, const solid::SymField& s,
+                                           const CellGridView& g, const real* xs, const real* ys, const real* zs,
+                                           std::uint32_t w) {
+    SymTensor3 acc;
+    real sw = 0;
+    forEachNeighborAt(g, xs, ys, zs, V.x[w], V.y[w], V.z[w], w, F.support2,
+                      [&](std::uint32_t j, const Vec3&, real r2) {
+                          if (!solid::isSolidKind(V.kind[j])) return;
+                          const real wj = F.kernel.W(std::sqrt(r2));
+                          acc = solid::symAxpy(acc, wj, s.get(j));
+                          sw += wj;
+                      });
+    return sw > 0 ? solid::symScale(real(1) / sw, acc) : SymTensor3{};
+}
+
 //! B = M^-1 when det(M) > min_det (2D: the xy block, B_zz = 1), else the identity.
 //! Returns whether the correction is applied.
 AMALGAM_HD_INLINE bool correctionMatrix(const SymTensor3& M, int dim, real min_det, SymTensor3& B) {
@@ -209,12 +229,26 @@ AMALGAM_HD_INLINE void solidForcePair(const FluidParams& F, const SolidStagePara
         acc.f.a += (mj * V.p[i] * inv2i) * (gw - gi) + (mj * V.p[j] * inv2j) * (gw - gj);
         const SymTensor3 si = s.get(i);
         acc.f.a += (mj * inv2i) * (si * gi);
-        if (solid_j) acc.f.a += (mj * inv2j) * (s.get(j) * gj);
+        // a wall carries the deviatoric stress extrapolated from its solid neighbours (stage 2a):
+        // the shear traction of the base reaches the solid (base friction)
+        acc.f.a += (mj * inv2j) * (s.get(j) * gj);
         if (solid_j && S.pair.as_eps > 0) {
             const real f = solid::artificialStressFactor(F.kernel.W(r), S.pair.w_dx, S.pair.as_n);
             acc.f.a += (mj * f) * (solid::symAdd(R.get(i), R.get(j)) * gw);
         }
-        solid::velocityGradientPair(V, i, j, gw, acc.L);
+        // walls enter with their no-slip velocity 2 v_w - v~ (Adami: the mirror of the
+        // neighbours' velocity), so the solid sticks at the wall surface, dx/2 outside the
+        // last solid layer
+        const real vol = V.m[j] / V.rho[j];
+        const real wx = solid_j ? V.vx[j] : V.wvx[j], wy = solid_j ? V.vy[j] : V.wvy[j],
+                   wz = solid_j ? V.vz[j] : V.wvz[j];
+        const real dv[3] = {wx - V.vx[i], wy - V.vy[i], wz - V.vz[i]};
+        for (int a = 0; a < 3; ++a) {
+            const real c = vol * dv[a];
+            acc.L(a, 0) += c * gw.x;
+            acc.L(a, 1) += c * gw.y;
+            acc.L(a, 2) += c * gw.z;
+        }
     } else {
         // a solid and a fluid: the plain sums (the fluid's s is 0, no artificial stress)
         solid::stressPair(S.pair, F.kernel, V, s, R, i, j, r, gw, acc.f.a);
@@ -255,8 +289,9 @@ public:
     //! kGroupPressure modified.
     void predict(Particles& p, const FluidParams& F, const real* rho_half, real hdt);
 
-    //! Stage 2a: B of the owned particles (identity for non-solids and where off / singular).
-    //! Ghosts must hold positions, masses, densities, kinds. The caller marks kGroupStress.
+    //! Stage 2a: B of the owned particles (identity for non-solids and where off / singular)
+    //! and s of the owned walls. Ghosts must hold kSolidCorrectionGhostReads. The caller
+    //! marks kGroupStress.
     //! Returns the number of owned solids left uncorrected (near-singular M).
     std::size_t correction(Particles& p, const FluidParams& F, const CellGridView& g, const real* xs, const real* ys,
                            const real* zs);
