@@ -188,7 +188,9 @@ parallel:                # MPI domain decomposition (one box per rank, recursive
                          # mean number of particles per rank. Default 1.1. >= 1
 
 checks:                  # safety checks that stop a run going wrong
-  max_density_deviation: 0.5   # stop if |rho/rho0 - 1| exceeds this anywhere. Default 0.5. Allowed: (0, 1]
+  max_density_deviation: 0.5   # stop if |rho/rho0 - 1| exceeds this anywhere (solids with tension
+                               # cracking: only rho/rho0 - 1, compression; grains that fly off lose
+                               # density harmlessly). Default 0.5. Allowed: (0, 1]
   min_dt_ratio: 1.0e-4   # stop if dt < min_dt_ratio * first dt. Default 1e-4. Allowed: [0, 1)
   min_time_step: 1.0e-8  # refuse (before any particle is made) a deck whose stiffest solid needs an
                          # acoustic time step below this [s]. Default 1e-8. Must be > 0
