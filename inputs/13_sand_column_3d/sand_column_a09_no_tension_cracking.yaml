@@ -1,0 +1,43 @@
+# Dry sand column collapse, H/R = a = 0.9 (the paper's Fig. 7; Lube et al. 2004, validation.md 3.2),
+# 3D: a cylinder of radius r0 = 0.1 m and height H = 0.09 m of dry sand (Drucker-Prager, 3D
+# compression cone) released at rest on a rough floor (3 layers of wall particles, a disc of
+# radius 0.27 m). Lube et al.: normalised runout (r_inf - r0)/r0 = 1.24 a = 1.116.
+# dx = 0.005 (r0/dx = 20): ~50k particles with the floor, the paper's count.
+#
+# The same column as sand_column_a09.yaml WITHOUT tension cracking (the paper's Fig. 7e): the
+# pressure may go negative (Tait in tension) and the sand clumps into strings and lumps instead
+# of spreading. Only the stress scaling (11)-(13) returns states to the cone.
+# Run:   amalgam inputs/13_sand_column_3d/sand_column_a09_no_tension_cracking.yaml [--set materials.sand.solid.friction_angle=20|40]
+domain:
+  dim: 3
+  lower: [-0.31, -0.02, -0.31]      # lattice points at lower + (i + 1/2) dx: symmetric about x = z = 0
+  upper: [0.31, 0.12, 0.31]
+gravity: [0, -9.81, 0]
+materials:
+  sand:
+    rest_density: 2200
+    # sound_speed defaults to the bulk wave speed sqrt(K / rho0); the time step follows c_P
+    solid:
+      preset: dry_sand_30          # E = 3.537e5 Pa, nu = 0.3, phi = 30 deg, psi = 0, no cohesion
+      tension_cracking: false
+bodies:
+  - name: column
+    kind: solid
+    material: sand
+    shape: {cylinder: {center: [0, 0, 0], radius: 0.1, length: 0.09, axis: y}}
+  - name: floor
+    kind: boundary
+    material: sand                 # wall particles take the sand's Tait EOS for their extrapolated density
+    shape: {cylinder: {center: [0, -0.015, 0], radius: 0.27, length: 0.015, axis: y}}
+sph:
+  dx: 0.005
+  h_factor: 1.3
+  artificial_viscosity: {alpha: 0.1, beta: 0.0}
+  density_diffusion: {delta: 0.0}
+  artificial_stress: {epsilon: 0.3, n: 4}
+time:
+  end: 0.8
+  output_interval: 0.02
+output:
+  dir: output/sand_column_a09_no_tension_cracking
+  fields: [v, p, stress, eps_p, yielded, id, kind]
