@@ -35,7 +35,7 @@ add_executable(amalgam_validation ${AMALGAM_VALIDATION_TESTS} ${CMAKE_CURRENT_SO
 target_link_libraries(amalgam_validation PRIVATE amalgam::core Catch2::Catch2)
 target_compile_definitions(amalgam_validation PRIVATE
   AMALGAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" AMALGAM_BINARY_DIR="${CMAKE_BINARY_DIR}")
-amalgam_register_areas(amalgam_validation validation fluid)
+amalgam_register_areas(amalgam_validation validation fluid solid)
 
 # Shell/Python driven tests (validation runs, pvpython checks) live in tests/*.cmake files.
 file(GLOB AMALGAM_TEST_MODULES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cmake)

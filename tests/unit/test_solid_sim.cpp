@@ -199,3 +199,53 @@ TEST_CASE("solid output fields: stress as N x 6 Tensor6, eps_p, yielded; refused
         CHECK(e.message == "output.fields[1]: 'stress' is a field of solids, and no material has a 'solid' section");
     }
 }
+
+TEST_CASE("the solid decks load and their materials are solids", "[solid][sim][deck]") {
+    for (const char* d : {"10_oscillating_plate_2d/oscillating_plate_2d.yaml", "11_rotating_square_2d/rotating_square_2d.yaml",
+                          "12_jelly_drop_3d/jelly_drop_3d.yaml", "13_sand_column_3d/sand_column_a09.yaml",
+                          "13_sand_column_3d/sand_column_a09_no_tension_cracking.yaml",
+                          "13_sand_column_3d/sand_column_a20.yaml",
+                          "13_sand_column_3d/sand_column_a20_no_tension_cracking.yaml", "14_landslide_2d/landslide_2d.yaml",
+                          "15_wet_sand_column_3d/wet_sand_column_a20.yaml"}) {
+        INFO(d);
+        const Config c = deck(d, "decks");
+        CHECK(configHasSolids(c));
+        bool any_solid_body = false;
+        for (const auto& b : c.bodies) any_solid_body = any_solid_body || b.kind == BodyKind::Solid;
+        CHECK(any_solid_body);
+    }
+    // the angle of the sand columns is set with --set (documented in the deck)
+    const Config c = deck("13_sand_column_3d/sand_column_a09.yaml", "decks", {"materials.sand.solid.friction_angle=20"});
+    CHECK(c.materials[0].solid.friction_angle == Approx(20));
+    CHECK(c.materials[0].solid.tension_cracking);
+    CHECK_FALSE(deck("13_sand_column_3d/sand_column_a09_no_tension_cracking.yaml", "decks").materials[0].solid.tension_cracking);
+}
+
+TEST_CASE("a nearly incompressible spinning square (nu = 0.499) runs stably with the P-wave step", "[solid][sim][stability]") {
+    Communicator comm;
+    Config cfg = deck("11_rotating_square_2d/rotating_square_2d.yaml", "stiff",
+                      {"materials.jelly.solid.poisson_ratio=0.499", "materials.jelly.solid.youngs_modulus=1.0e6"});
+    Simulation sim(cfg, comm);
+    sim.initialize();
+    Particles& p = sim.particles();
+    for (std::size_t i = 0; i < p.n_owned; ++i) {
+        p.vx[i] = -5 * p.y[i];
+        p.vy[i] = 5 * p.x[i];
+    }
+    sim.refresh();
+    // c_P = sqrt((K + 4G/3)/rho0): K = E / (3 (1 - 2 nu)) = 1.67e8 Pa -> c_P = 409 m/s
+    const double E = 1e6, nu = 0.499, K = E / (3 * (1 - 2 * nu)), G = E / (2 * (1 + nu));
+    const double cP = std::sqrt((K + 4 * G / 3) / 1000), h = cfg.sph.h_factor * cfg.sph.dx;
+    CHECK(sim.state().dt <= cfg.time.cfl_acoustic * h / cP * (1 + 1e-12));
+    sim.advance(0.05); // a quarter radian, ~2000 steps
+    double Lz = 0, I = 0, drho = 0;
+    for (std::size_t i = 0; i < p.n_owned; ++i) {
+        Lz += p.m[i] * (p.x[i] * p.vy[i] - p.y[i] * p.vx[i]);
+        I += p.m[i] * (p.x[i] * p.x[i] + p.y[i] * p.y[i]);
+        drho = std::max(drho, std::abs(p.rho[i] / 1000 - 1));
+    }
+    CHECK(Lz / I == Approx(5.0).epsilon(0.01)); // still a rigid spin
+    // volumetric strain stays at the acoustic noise of the start (the spin is switched on at
+    // once): |rho/rho0 - 1| = |p| / K ~ 2e-4, i.e. pressures of ~ 35 kPa against K = 1.7e8 Pa
+    CHECK(drho < 1e-3);
+}

@@ -1,0 +1,97 @@
+#!/usr/bin/env python3
+"""Runout and final height of an axisymmetric sand column collapse from amalgam output.
+
+Usage: column_analysis.py OUTPUT_DIR [--r0 0.1] [--h0 0.09] [--dx 0.005]
+
+Reads OUTPUT_DIR/particles_*.h5 (needs fields v, kind, id; eps_p if written), takes the sand
+(kind 2) and prints, per output: time, kinetic energy / initial potential energy, the front
+radius r_front (the largest horizontal distance from the column axis of a particle that has at
+least 3 sand neighbours within 1.5 dx, i.e. still part of the deposit), the 99th percentile
+radius, the centre height (highest particle within r0/4 of the axis, + dx/2), the normalised
+runout (r_front - r0)/r0 and, at the end, Lube et al. (2004)'s value: 1.24 a for a < 1.7,
+1.6 a^(1/2) above (a = h0/r0). The column axis is the y axis through x = z = 0; gravity -y.
+"""
+import argparse
+import glob
+import os
+import sys
+
+import h5py
+import numpy as np
+
+
+def lube(a):
+    return 1.24 * a if a < 1.7 else 1.6 * np.sqrt(a)
+
+
+def front_radius(x, dx):
+    """Largest radius of a particle with >= 3 neighbours within 1.5 dx (cell hashing)."""
+    r = np.hypot(x[:, 0], x[:, 2])
+    order = np.argsort(-r)
+    cell = np.floor(x / (1.5 * dx)).astype(np.int64)
+    from collections import defaultdict
+    grid = defaultdict(list)
+    for i, c in enumerate(map(tuple, cell)):
+        grid[c].append(i)
+    for i in order:
+        c = cell[i]
+        n = 0
+        for dxc in (-1, 0, 1):
+            for dyc in (-1, 0, 1):
+                for dzc in (-1, 0, 1):
+                    for j in grid.get((c[0] + dxc, c[1] + dyc, c[2] + dzc), ()):
+                        if j != i and np.sum((x[j] - x[i]) ** 2) < (1.5 * dx) ** 2:
+                            n += 1
+        if n >= 3:
+            return r[i]
+    return 0.0
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("out")
+    ap.add_argument("--r0", type=float, default=0.1)
+    ap.add_argument("--h0", type=float, default=None, help="initial height (default: from the first output)")
+    ap.add_argument("--dx", type=float, default=None, help="spacing (default: from the deck in the file)")
+    args = ap.parse_args()
+    files = sorted(glob.glob(os.path.join(args.out, "particles_[0-9]*.h5")))
+    if not files:
+        sys.exit("no particles_*.h5 in " + args.out)
+    g = 9.81
+    ep0 = None
+    for k, f in enumerate(files):
+        with h5py.File(f, "r") as h:
+            t = float(h.attrs["time"])
+            kind = h["kind"][:]
+            x = h["x"][:][kind == 2].astype(float)
+            v = h["v"][:][kind == 2].astype(float)
+            if args.dx is None:
+                deck = h.attrs["deck"]
+                deck = deck.decode() if isinstance(deck, bytes) else deck
+                for line in deck.splitlines():
+                    if line.strip().startswith("dx:"):
+                        args.dx = float(line.split(":")[1])
+                        break
+        dx = args.dx
+        if k == 0:
+            h0 = args.h0 if args.h0 is not None else x[:, 1].max() + dx / 2
+            ep0 = np.sum(g * x[:, 1])  # per unit particle mass
+            n_layer = np.sum(np.abs(x[:, 1] - x[:, 1].min()) < 1e-9)
+            r0 = np.sqrt(n_layer * dx * dx / np.pi)  # the lattice column's radius
+            print(f"# {len(x)} sand particles, dx = {dx}, h0 = {h0:.4f}, r0 (lattice) = {r0:.4f} "
+                  f"(nominal {args.r0}), a = {h0 / r0:.3f}")
+            print("#    t[s]   Ek/Ep0   r_front   r_99    h_centre  runout")
+        ek = 0.5 * np.sum(v * v)
+        r = np.hypot(x[:, 0], x[:, 2])
+        rf = front_radius(x, dx)
+        r99 = np.percentile(r, 99)
+        centre = r < r0 / 4
+        hc = x[centre, 1].max() + dx / 2 if np.any(centre) else 0.0
+        print(f"{t:9.4f} {ek / ep0:8.2e} {rf:8.4f} {r99:8.4f} {hc:8.4f} {(rf - r0) / r0:7.3f}")
+    a = h0 / r0
+    print(f"# final: runout (r_front - r0)/r0 = {(rf - r0) / r0:.3f}, Lube et al. 2004: {lube(a):.3f} "
+          f"(a = {a:.3f}), error {((rf - r0) / r0 - lube(a)) / lube(a):+.1%}; h_centre/h0 = {hc / h0:.3f}")
+
+
+if __name__ == "__main__":
+    main()
