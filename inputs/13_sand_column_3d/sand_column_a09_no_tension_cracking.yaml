@@ -1,7 +1,7 @@
 # Dry sand column collapse, H/R = a = 0.9 (the paper's Fig. 7; Lube et al. 2004, validation.md 3.2),
 # 3D: a cylinder of radius r0 = 0.1 m and height H = 0.09 m of dry sand (Drucker-Prager, 3D
 # compression cone) released at rest on a rough floor (3 layers of wall particles, a disc of
-# radius 0.27 m). Lube et al.: normalised runout (r_inf - r0)/r0 = 1.24 a = 1.116.
+# radius 0.27 m with a rim). Lube et al.: normalised runout (r_inf - r0)/r0 = 1.24 a = 1.116.
 # dx = 0.005 (r0/dx = 20): ~50k particles with the floor, the paper's count.
 #
 # The same column as sand_column_a09.yaml WITHOUT tension cracking (the paper's Fig. 7e): the
@@ -28,7 +28,12 @@ bodies:
   - name: floor
     kind: boundary
     material: sand                 # wall particles take the sand's Tait EOS for their extrapolated density
-    shape: {cylinder: {center: [0, -0.015, 0], radius: 0.27, length: 0.015, axis: y}}
+    shape:                         # a disc 3 layers thick, with a rim 3 layers high at its edge that
+      union:                       # catches the odd grain sliding off (far outside the deposit)
+        - cylinder: {center: [0, -0.015, 0], radius: 0.285, length: 0.015, axis: y}
+        - difference:
+            - cylinder: {center: [0, 0, 0], radius: 0.285, length: 0.015, axis: y}
+            - cylinder: {center: [0, 0, 0], radius: 0.27, length: 0.015, axis: y}
 sph:
   dx: 0.005
   h_factor: 1.3

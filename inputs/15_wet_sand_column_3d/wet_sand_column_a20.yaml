@@ -29,7 +29,12 @@ bodies:
   - name: floor
     kind: boundary
     material: sand
-    shape: {cylinder: {center: [0, -0.015, 0], radius: 0.38, length: 0.015, axis: y}}
+    shape:                         # a disc 3 layers thick, with a rim 3 layers high at its edge that
+      union:                       # catches the odd grain sliding off (far outside the deposit)
+        - cylinder: {center: [0, -0.015, 0], radius: 0.395, length: 0.015, axis: y}
+        - difference:
+            - cylinder: {center: [0, 0, 0], radius: 0.395, length: 0.015, axis: y}
+            - cylinder: {center: [0, 0, 0], radius: 0.38, length: 0.015, axis: y}
 sph:
   dx: 0.005
   h_factor: 1.3
