@@ -5,8 +5,8 @@ Usage: column_analysis.py OUTPUT_DIR [--r0 0.1] [--h0 0.09] [--dx 0.005]
 
 Reads OUTPUT_DIR/particles_*.h5 (needs fields v, kind, id; eps_p if written), takes the sand
 (kind 2) and prints, per output: time, kinetic energy / initial potential energy, the front
-radius r_front (the largest horizontal distance from the column axis of a particle that has at
-least 3 sand neighbours within 1.5 dx, i.e. still part of the deposit), the 99th percentile
+radius r_front (the largest horizontal distance from the column axis of a particle joined by a
+path of neighbours closer than 1.5 dx to the deposit's centre), the 99th percentile
 radius, the centre height (highest particle within r0/4 of the axis, + dx/2), the normalised
 runout (r_front - r0)/r0 and, at the end, Lube et al. (2004)'s value: 1.24 a for a < 1.7,
 1.6 a^(1/2) above (a = h0/r0). The column axis is the y axis through x = z = 0; gravity -y.
@@ -25,26 +25,33 @@ def lube(a):
 
 
 def front_radius(x, dx):
-    """Largest radius of a particle with >= 3 neighbours within 1.5 dx (cell hashing)."""
-    r = np.hypot(x[:, 0], x[:, 2])
-    order = np.argsort(-r)
-    cell = np.floor(x / (1.5 * dx)).astype(np.int64)
-    from collections import defaultdict
+    """The deposit's edge: the largest horizontal radius of the particles connected (closer
+    than 1.5 dx, transitively) to the particle nearest the axis at the bottom; grains that slid
+    off on their own (e.g. to the floor's rim) are not part of the deposit."""
+    from collections import defaultdict, deque
+    link = 1.5 * dx
+    cell = np.floor(x / link).astype(np.int64)
     grid = defaultdict(list)
     for i, c in enumerate(map(tuple, cell)):
         grid[c].append(i)
-    for i in order:
+    r = np.hypot(x[:, 0], x[:, 2])
+    start = int(np.argmin(r + np.abs(x[:, 1])))
+    seen = np.zeros(len(x), bool)
+    seen[start] = True
+    q = deque([start])
+    rf = 0.0
+    while q:
+        i = q.popleft()
+        rf = max(rf, r[i])
         c = cell[i]
-        n = 0
-        for dxc in (-1, 0, 1):
-            for dyc in (-1, 0, 1):
-                for dzc in (-1, 0, 1):
-                    for j in grid.get((c[0] + dxc, c[1] + dyc, c[2] + dzc), ()):
-                        if j != i and np.sum((x[j] - x[i]) ** 2) < (1.5 * dx) ** 2:
-                            n += 1
-        if n >= 3:
-            return r[i]
-    return 0.0
+        for ox in (-1, 0, 1):
+            for oy in (-1, 0, 1):
+                for oz in (-1, 0, 1):
+                    for j in grid.get((c[0] + ox, c[1] + oy, c[2] + oz), ()):
+                        if not seen[j] and np.sum((x[j] - x[i]) ** 2) < link * link:
+                            seen[j] = True
+                            q.append(j)
+    return rf
 
 
 def main():

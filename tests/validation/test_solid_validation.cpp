@@ -1,0 +1,393 @@
+// Validation of the elastoplastic solid (../shared/docs/validation.md §2, §3): the oscillating
+// cantilever plate (Gray, Monaghan & Swift 2001), a rotating elastic square (objectivity,
+// the paper's Fig. 3) and the axisymmetric sand column collapse (Lube et al. 2004). Each case
+// prints its metric beside its run time and particle count and appends it to
+// validation_record.csv. The columns run coarse here (r0/dx = 8 and 10, a few minutes on two
+// cores); scripts/solid/sand_column_study.sh runs them at the paper's resolution.
+#include "validation_util.hpp"
+
+#include <amalgam/comm/communicator.hpp>
+#include <amalgam/solid/constitutive.hpp>
+
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+#include <unordered_map>
+#include <cstdlib>
+
+using namespace amalgam;
+using namespace amalgam::validation;
+
+namespace {
+
+struct Crossings {
+    std::vector<double> t;
+    double prev_t{0}, prev_y{0};
+    bool have{false};
+    void add(double t_now, double y) {
+        if (have && ((prev_y < 0 && y >= 0) || (prev_y > 0 && y <= 0)))
+            t.push_back(prev_t + (t_now - prev_t) * prev_y / (prev_y - y));
+        prev_t = t_now;
+        prev_y = y;
+        have = true;
+    }
+};
+
+double kineticEnergy(const Particles& p) {
+    double e = 0;
+    for (std::size_t i = 0; i < p.n_owned; ++i)
+        if (p.kind[i] == kSolid)
+            e += 0.5 * p.m[i] * (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i] + p.vz[i] * p.vz[i]);
+    return e;
+}
+
+} // namespace
+
+TEST_CASE("oscillating cantilever plate: period within 5% of thin-plate theory at H/dx = 10", "[solid][plate]") {
+    Communicator comm;
+    Config cfg = loadCase("10_oscillating_plate_2d/oscillating_plate_2d.yaml", "oscillating_plate", {"gravity=[0, 0]"});
+    const double L = 0.2, H = 0.02, E = 2.0e6, nu = 0.3975, rho0 = 1000;
+    const double Kw = 1.875 / L;
+    const double omega = std::sqrt(E * H * H * std::pow(Kw, 4) / (12 * rho0 * (1 - nu * nu)));
+    const double T_exact = 2 * M_PI / omega; // 0.2540 s
+    const double cs = std::sqrt(E / (3 * (1 - 2 * nu) * rho0));
+    const double Vf = 0.01;
+    Simulation sim(cfg, comm);
+    const double t0 = wallSeconds();
+    sim.initialize();
+    Particles& p = sim.particles();
+    // mode-1 velocity of the free part (validation.md 2.1; value 1 at the tip)
+    const double KL = Kw * L;
+    const double Mm = std::sin(KL) + std::sinh(KL), Nn = std::cos(KL) + std::cosh(KL);
+    const double Q = 2 * (std::cos(KL) * std::sinh(KL) - std::sin(KL) * std::cosh(KL));
+    const double dx = cfg.sph.dx;
+    std::size_t n_tip = 0;
+    for (std::size_t i = 0; i < p.n_owned; ++i) {
+        if (p.kind[i] != kSolid) continue;
+        const double x = p.x[i], K = Kw;
+        p.vy[i] = Vf * cs * (Mm * (std::cos(K * x) - std::cosh(K * x)) - Nn * (std::sin(K * x) - std::sinh(K * x))) / Q;
+        if (p.x[i] > L - dx / 2) ++n_tip;
+    }
+    REQUIRE(n_tip == 11); // particles on the surfaces: H/dx + 1 rows
+    sim.refresh();
+    // the tip particles keep their ids: track them
+    std::vector<std::int64_t> tip_ids;
+    for (std::size_t i = 0; i < p.n_owned; ++i)
+        if (p.kind[i] == kSolid && p.x[i] > L - dx / 2) tip_ids.push_back(p.id[i]);
+    std::sort(tip_ids.begin(), tip_ids.end());
+    auto tipMean = [&] {
+        double s = 0;
+        for (std::size_t i = 0; i < p.n_owned; ++i)
+            if (std::binary_search(tip_ids.begin(), tip_ids.end(), p.id[i])) s += p.y[i];
+        return s / static_cast<double>(tip_ids.size());
+    };
+    Crossings zc;
+    double amp = 0;
+    const double t_end = 0.40, sample = 5e-4; // zero crossings at T/2, T, 3T/2: one full period
+    for (double t = sample; t <= t_end + 1e-12; t += sample) {
+        sim.advance(t);
+        const double y = tipMean();
+        amp = std::max(amp, std::abs(y));
+        zc.add(sim.state().time, y);
+    }
+    const double secs = wallSeconds() - t0;
+    REQUIRE(zc.t.size() >= 2);
+    const double T = 2 * (zc.t.back() - zc.t.front()) / (zc.t.size() - 1);
+    const double err = std::abs(T - T_exact) / T_exact;
+    std::printf("  plate: zero crossings");
+    for (double t : zc.t) std::printf(" %.4f", t);
+    std::printf(" s; period %.4f s (theory %.4f s), first amplitude %.4f m (small-amplitude theory %.4f m)\n", T,
+                T_exact, amp, Vf * cs / omega);
+    record("oscillating_plate_2d", "relative period error (H/dx=10)", err, 0.05, p.n_owned, sim.state().step, secs);
+    record("oscillating_plate_2d", "tip amplitude / (V_f c_s / omega)", amp / (Vf * cs / omega), 0, p.n_owned,
+           sim.state().step, secs);
+    CHECK(err <= 0.05);
+    // the clamp never moved
+    for (std::size_t i = 0; i < p.n_owned; ++i)
+        if (p.kind[i] == kFixedSolid) REQUIRE(p.vx[i] == 0.0);
+}
+
+namespace {
+
+struct SpinResult {
+    double drift{0}, rms{0}, omega_end{0}, secs{0};
+    std::size_t particles{0};
+    long steps{0};
+};
+
+//! One turn of the elastic square spinning at omega = 5 rad/s: the largest change of distance
+//! between a corner particle and its initial neighbours (within 1.5 dx), and the rms distance
+//! of every particle from its start after the full turn, both in dx.
+SpinResult spinSquare(bool kernel_correction) {
+    Communicator comm;
+    Config cfg = loadCase("11_rotating_square_2d/rotating_square_2d.yaml",
+                          kernel_correction ? "rotating_square" : "rotating_square_plain",
+                          {std::string("materials.jelly.solid.kernel_correction=") + (kernel_correction ? "true" : "false")});
+    const double w = 5.0, dx = cfg.sph.dx;
+    Simulation sim(cfg, comm);
+    const double t0 = wallSeconds();
+    sim.initialize();
+    Particles& p = sim.particles();
+    for (std::size_t i = 0; i < p.n_owned; ++i) {
+        p.vx[i] = -w * p.y[i];
+        p.vy[i] = w * p.x[i];
+    }
+    sim.refresh();
+    struct Link { std::int64_t a, b; double d0; };
+    std::vector<Link> links;
+    std::vector<std::int64_t> corners;
+    const double half = 0.1 - 0.5 * dx;
+    for (std::size_t i = 0; i < p.n_owned; ++i)
+        if (std::abs(std::abs(p.x[i]) - half) < 1e-9 && std::abs(std::abs(p.y[i]) - half) < 1e-9) corners.push_back(p.id[i]);
+    REQUIRE(corners.size() == 4);
+    auto slotOf = [&](std::int64_t id) {
+        for (std::size_t i = 0; i < p.n_owned; ++i)
+            if (p.id[i] == id) return i;
+        return p.n_owned;
+    };
+    for (std::int64_t c : corners) {
+        const std::size_t i = slotOf(c);
+        for (std::size_t j = 0; j < p.n_owned; ++j) {
+            const double d = std::hypot(p.x[i] - p.x[j], p.y[i] - p.y[j]);
+            if (j != i && d < 1.5 * dx) links.push_back({c, p.id[j], d});
+        }
+    }
+    REQUIRE(links.size() == 12);
+    std::vector<std::int64_t> ids(p.id.begin(), p.id.begin() + static_cast<long>(p.n_owned));
+    std::vector<double> x0(p.x.begin(), p.x.begin() + static_cast<long>(p.n_owned));
+    std::vector<double> y0(p.y.begin(), p.y.begin() + static_cast<long>(p.n_owned));
+    SpinResult r;
+    const double T_turn = 2 * M_PI / w;
+    for (double t = 0.01; t < T_turn + 0.005; t += 0.01) {
+        sim.advance(std::min(t, T_turn));
+        for (const Link& l : links) {
+            const std::size_t a = slotOf(l.a), b = slotOf(l.b);
+            r.drift = std::max(r.drift, std::abs(std::hypot(p.x[a] - p.x[b], p.y[a] - p.y[b]) - l.d0) / dx);
+        }
+    }
+    r.secs = wallSeconds() - t0;
+    double dev2 = 0, Lz = 0, I = 0;
+    for (std::size_t k = 0; k < ids.size(); ++k) {
+        const std::size_t i = slotOf(ids[k]);
+        dev2 += (p.x[i] - x0[k]) * (p.x[i] - x0[k]) + (p.y[i] - y0[k]) * (p.y[i] - y0[k]);
+        Lz += p.m[i] * (p.x[i] * p.vy[i] - p.y[i] * p.vx[i]);
+        I += p.m[i] * (p.x[i] * p.x[i] + p.y[i] * p.y[i]);
+    }
+    r.rms = std::sqrt(dev2 / ids.size()) / dx;
+    r.omega_end = Lz / I;
+    r.particles = p.n_owned;
+    r.steps = sim.state().step;
+    return r;
+}
+
+} // namespace
+
+TEST_CASE("rotating elastic square: corners stay attached with the Jaumann rate", "[solid][rotating]") {
+    const SpinResult r = spinSquare(true);
+    std::printf("  rotating square: corner-link drift max %.5f dx, rms deviation from the rigid turn %.3f dx, "
+                "angular velocity after one turn %.4f rad/s (5 at the start)\n",
+                r.drift, r.rms, r.omega_end);
+    record("rotating_square_2d", "max corner-neighbour distance change / dx (one turn)", r.drift, 0.02, r.particles,
+           r.steps, r.secs);
+    record("rotating_square_2d", "rms deviation from rigid rotation / dx (one turn)", r.rms, 0.2, r.particles, r.steps,
+           r.secs);
+    CHECK(r.drift <= 0.02);
+    CHECK(r.rms <= 0.2);
+    CHECK(r.omega_end == Approx(5.0).epsilon(0.01));
+    // for the record: the plain SPH sums (kernel_correction: false) see a strain rate in a rigid
+    // rotation at the surface and tear the corners off
+    const SpinResult plain = spinSquare(false);
+    std::printf("  rotating square, plain sums: corner drift %.3f dx, rms %.3f dx, angular velocity %.3f rad/s\n",
+                plain.drift, plain.rms, plain.omega_end);
+    record("rotating_square_2d_plain_sums", "max corner-neighbour distance change / dx (one turn)", plain.drift, 0,
+           plain.particles, plain.steps, plain.secs);
+}
+
+namespace {
+
+struct ColumnResult {
+    double runout{0}, r_front{0}, r0{0}, h0{0}, h_centre{0}, ek_ratio{0}, t{0}, secs{0};
+    std::size_t particles{0};
+    long steps{0};
+};
+
+//! The deposit's edge: the largest horizontal radius (from the column axis) of the sand
+//! particles connected to the deposit's centre, two particles being connected when closer
+//! than 1.5 dx. Grains that slid off on their own (and collect at the floor's rim) are not
+//! part of it. Breadth-first search over a cell hash.
+double frontRadius(const Particles& p, double dx) {
+    std::vector<std::size_t> sand;
+    for (std::size_t i = 0; i < p.n_owned; ++i)
+        if (p.kind[i] == kSolid) sand.push_back(i);
+    if (sand.empty()) return 0;
+    const double link = 1.5 * dx, link2 = link * link;
+    auto key = [&](double x, double y, double z) {
+        const auto c = [&](double v) { return static_cast<std::int64_t>(std::floor(v / link)) + (1 << 20); };
+        return (c(x) << 42) ^ (c(y) << 21) ^ c(z);
+    };
+    std::unordered_map<std::int64_t, std::vector<std::size_t>> cells;
+    for (std::size_t k = 0; k < sand.size(); ++k) {
+        const std::size_t i = sand[k];
+        cells[key(p.x[i], p.y[i], p.z[i])].push_back(k);
+    }
+    // start from the particle closest to the axis at the bottom
+    std::size_t start = 0;
+    double best = 1e300;
+    for (std::size_t k = 0; k < sand.size(); ++k) {
+        const std::size_t i = sand[k];
+        const double d = std::hypot(p.x[i], p.z[i]) + std::abs(p.y[i]);
+        if (d < best) { best = d; start = k; }
+    }
+    std::vector<char> seen(sand.size(), 0);
+    std::vector<std::size_t> queue{start};
+    seen[start] = 1;
+    double rf = 0;
+    while (!queue.empty()) {
+        const std::size_t k = queue.back();
+        queue.pop_back();
+        const std::size_t i = sand[k];
+        rf = std::max(rf, std::hypot(double(p.x[i]), double(p.z[i])));
+        for (int ox = -1; ox <= 1; ++ox)
+            for (int oy = -1; oy <= 1; ++oy)
+                for (int oz = -1; oz <= 1; ++oz) {
+                    auto it = cells.find(key(p.x[i] + ox * link, p.y[i] + oy * link, p.z[i] + oz * link));
+                    if (it == cells.end()) continue;
+                    for (std::size_t m : it->second) {
+                        if (seen[m]) continue;
+                        const std::size_t j = sand[m];
+                        const double ddx = p.x[i] - p.x[j], ddy = p.y[i] - p.y[j], ddz = p.z[i] - p.z[j];
+                        if (ddx * ddx + ddy * ddy + ddz * ddz < link2) {
+                            seen[m] = 1;
+                            queue.push_back(m);
+                        }
+                    }
+                }
+    }
+    return rf;
+}
+
+//! Runs a column deck until the sand is at rest (kinetic energy below 1e-4 of the initial
+//! potential energy, checked every 0.02 s) or t_max.
+ColumnResult runColumn(const std::string& deck_rel, const std::string& name, const std::vector<std::string>& ov,
+                       double t_max, bool geostatic) {
+    Communicator comm;
+    Config cfg = loadCase(deck_rel, name, ov);
+    Simulation sim(cfg, comm);
+    ColumnResult res;
+    const double t0 = wallSeconds();
+    sim.initialize();
+    Particles& p = sim.particles();
+    const double dx = cfg.sph.dx, g = 9.81;
+    double ymin = 1e9, ymax = -1e9, ep0 = 0;
+    for (std::size_t i = 0; i < p.n_owned; ++i)
+        if (p.kind[i] == kSolid) {
+            ymin = std::min(ymin, double(p.y[i]));
+            ymax = std::max(ymax, double(p.y[i]));
+            ep0 += p.m[i] * g * p.y[i];
+        }
+    std::size_t layer = 0;
+    for (std::size_t i = 0; i < p.n_owned; ++i)
+        if (p.kind[i] == kSolid && std::abs(p.y[i] - ymin) < 1e-9) ++layer;
+    res.h0 = ymax + dx / 2;
+    res.r0 = std::sqrt(double(layer) * dx * dx / M_PI); // the lattice column's radius
+    for (std::size_t i = 0; i < p.n_owned; ++i) res.particles += p.kind[i] == kSolid ? 1 : 0;
+    if (geostatic) {
+        // the column as it stands in its cylinder before the lift: sigma_yy = -rho0 g depth,
+        // sigma_xx = sigma_zz = K0 sigma_yy with K0 = nu / (1 - nu) (elastic, inside the cone)
+        const MaterialConfig& mc = cfg.materials[0];
+        const double nu = mc.solid.poisson_ratio, K0 = nu / (1 - nu), rho0 = mc.rest_density;
+        const TaitEos eos(mc.rest_density, mc.sound_speed, mc.gamma);
+        for (std::size_t i = 0; i < p.n_owned; ++i) {
+            if (p.kind[i] != kSolid) continue;
+            const double syy = -rho0 * g * (res.h0 - p.y[i]), sxx = K0 * syy;
+            const double pr = -(syy + 2 * sxx) / 3;
+            p.sxx[i] = sxx + pr;
+            p.szz[i] = sxx + pr;
+            p.syy[i] = syy + pr;
+            p.sxy[i] = p.sxz[i] = p.syz[i] = 0;
+            p.rho[i] = eos.density(pr);
+            p.p[i] = pr;
+        }
+        sim.refresh();
+    }
+    double t = 0;
+    while (t < t_max - 1e-9) {
+        t = std::min(t + 0.02, t_max);
+        sim.advance(t);
+        res.ek_ratio = kineticEnergy(p) / ep0;
+        if (t > 0.1 && res.ek_ratio < 1e-4) break;
+    }
+    res.t = sim.state().time;
+    res.steps = sim.state().step;
+    res.r_front = frontRadius(p, dx);
+    res.runout = (res.r_front - res.r0) / res.r0;
+    for (std::size_t i = 0; i < p.n_owned; ++i)
+        if (p.kind[i] == kSolid && std::hypot(p.x[i], p.z[i]) < res.r0 / 4)
+            res.h_centre = std::max(res.h_centre, double(p.y[i]) + dx / 2);
+    res.secs = wallSeconds() - t0;
+    return res;
+}
+
+double lubeRunout(double a) { return a < 1.7 ? 1.24 * a : 1.6 * std::sqrt(a); }
+
+void reportColumn(const std::string& name, const ColumnResult& r) {
+    const double a = r.h0 / r.r0, ref = lubeRunout(a);
+    const double err = std::abs(r.runout - ref) / ref;
+    std::printf("  %s: a = %.3f (h0 %.4f m, r0 %.4f m), stopped at t = %.3f s (Ek/Ep0 %.1e): r_front %.4f m, "
+                "runout %.3f vs Lube %.3f (error %+.1f%%), h_centre/h0 %.3f\n",
+                name.c_str(), a, r.h0, r.r0, r.t, r.ek_ratio, r.r_front, r.runout, ref, 100 * (r.runout - ref) / ref,
+                r.h_centre / r.h0);
+    record(name, "relative runout error vs Lube et al. 2004", err, 0.15, r.particles, r.steps, r.secs);
+    record(name, "final centre height / initial height", r.h_centre / r.h0, 0, r.particles, r.steps, r.secs);
+}
+
+} // namespace
+
+namespace {
+const ColumnResult& column09() {
+    // coarse: r0/dx = 10 (9 layers), floor 3 layers with a rim (as the decks); the deck's
+    // dx = 0.005 is the study's (scripts/solid/sand_column_study.sh)
+    static const ColumnResult r = runColumn(
+        "13_sand_column_3d/sand_column_a09.yaml", "sand_column_a09_coarse",
+        {"sph.dx=0.01", "domain.lower=[-0.38, -0.04, -0.38]", "domain.upper=[0.38, 0.12, 0.38]",
+         "bodies[1].shape={union: [{cylinder: {center: [0, -0.03, 0], radius: 0.36, length: 0.03, axis: y}},"
+         " {difference: [{cylinder: {center: [0, 0, 0], radius: 0.36, length: 0.03, axis: y}},"
+         " {cylinder: {center: [0, 0, 0], radius: 0.33, length: 0.03, axis: y}}]}]}"},
+        1.0, false);
+    return r;
+}
+} // namespace
+
+TEST_CASE("sand column collapse a = 0.9 (3D, axisymmetric): runout within 15% of Lube et al. 2004", "[solid][column]") {
+    const ColumnResult& r = column09();
+    reportColumn("sand_column_a09_coarse", r);
+    const double ref = lubeRunout(r.h0 / r.r0);
+    CHECK(std::abs(r.runout - ref) <= 0.15 * ref);
+}
+
+// Known failure (reported): Lube et al. find the top of a column with a < 1.7 undisturbed
+// (h_inf = h_0, a central cone that never moves); our coarse columns (and the r0/dx = 20 study)
+// end lower, the centre yields from the start. Kept as a check that reports, not one that is
+// loosened until it passes.
+TEST_CASE("sand column collapse a = 0.9: the top of the column stays (Lube: h_inf = h_0)", "[solid][column][!mayfail]") {
+    const ColumnResult& r = column09();
+    CHECK(r.h_centre / r.h0 >= 0.9);
+}
+
+TEST_CASE("sand column collapse a = 2.0 (3D, axisymmetric): runout within 15% of Lube et al. 2004", "[solid][column]") {
+    // coarse: r0/dx = 8 (16 layers), floor 3 layers
+    const ColumnResult r = runColumn("13_sand_column_3d/sand_column_a20.yaml", "sand_column_a20_coarse",
+                                     {"sph.dx=0.0125", "domain.lower=[-0.475, -0.05, -0.475]",
+                                      "domain.upper=[0.475, 0.23, 0.475]",
+                                      "bodies[1].shape={union: [{cylinder: {center: [0, -0.0375, 0], radius: 0.4575, length: 0.0375, axis: y}},"
+                                      " {difference: [{cylinder: {center: [0, 0, 0], radius: 0.4575, length: 0.0375, axis: y}},"
+                                      " {cylinder: {center: [0, 0, 0], radius: 0.42, length: 0.0375, axis: y}}]}]}"},
+                                     1.2, false);
+    reportColumn("sand_column_a20_coarse", r);
+    const double ref = lubeRunout(r.h0 / r.r0);
+    CHECK(std::abs(r.runout - ref) <= 0.15 * ref);
+    // a > 1.7: the top comes down (h_inf < h0)
+    CHECK(r.h_centre / r.h0 < 1.0);
+}
