@@ -8,6 +8,8 @@
 #include <catch2/catch.hpp>
 #include <mpi.h>
 
+#include <thread>
+#include <chrono>
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -18,6 +20,18 @@
 #include <vector>
 
 namespace amalgam::mpitest {
+
+//! A barrier that sleeps while it waits, so the ranks that sit out a sub-communicator run
+//! leave the cores to it (a plain MPI_Barrier busy-polls).
+inline void sleepingBarrier() {
+    MPI_Request req;
+    MPI_Ibarrier(MPI_COMM_WORLD, &req);
+    int done = 0;
+    while (!done) {
+        MPI_Test(&req, &done, MPI_STATUS_IGNORE);
+        if (!done) std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+}
 
 inline int worldRank() {
     int r = 0;

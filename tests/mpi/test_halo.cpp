@@ -17,15 +17,6 @@ using namespace amalgam::mpitest;
 
 namespace {
 
-void waitForRoot() {
-    MPI_Request req;
-    MPI_Ibarrier(MPI_COMM_WORLD, &req);
-    int done = 0;
-    while (!done) {
-        MPI_Test(&req, &done, MPI_STATUS_IGNORE);
-        if (!done) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
-}
 
 //! The same `n` random particles on every rank; this rank keeps those with id % keep_mod ==
 //! keep_rem (so the start is far from the box layout). Every field gets a distinct value.

@@ -16,16 +16,6 @@ using namespace amalgam::mpitest;
 
 namespace {
 
-//! Ranks other than rank 0 wait here (sleeping, so rank 0 gets the cores) until rank 0 arrives.
-void waitForRoot() {
-    MPI_Request req;
-    MPI_Ibarrier(MPI_COMM_WORLD, &req);
-    int done = 0;
-    while (!done) {
-        MPI_Test(&req, &done, MPI_STATUS_IGNORE);
-        if (!done) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
-}
 
 struct RunResult {
     Snapshot snap;
@@ -61,10 +51,10 @@ RunResult runSerial(const Config& cfg, double t) {
         sim.initialize();
         sim.advance(t);
         r.steps = sim.state().step;
-        waitForRoot();
+        sleepingBarrier();
         r.snap = gather(sim.particles());
     } else {
-        waitForRoot();
+        sleepingBarrier();
         r.snap = gather(none);
     }
     return r;

@@ -13,16 +13,6 @@ using namespace amalgam;
 using namespace amalgam::mpitest;
 
 namespace {
-//! Ranks that sit out a sub-communicator run wait here, sleeping, until the run is over.
-void waitTogether() {
-    MPI_Request req;
-    MPI_Ibarrier(MPI_COMM_WORLD, &req);
-    int done = 0;
-    while (!done) {
-        MPI_Test(&req, &done, MPI_STATUS_IGNORE);
-        if (!done) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
-}
 } // namespace
 
 TEST_CASE("a checkpoint written on all ranks restarts on 1, 2, ... ranks and matches the straight run",
@@ -52,10 +42,10 @@ TEST_CASE("a checkpoint written on all ranks restarts on 1, 2, ... ranks and mat
             sim.restart(path);
             sim.advance(t_end);
             step = sim.state().step;
-            waitTogether();
+            sleepingBarrier();
             restarted = gather(sim.particles());
         } else {
-            waitTogether();
+            sleepingBarrier();
             restarted = gather(none);
         }
         Diff d;

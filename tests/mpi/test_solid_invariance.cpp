@@ -16,15 +16,6 @@ using namespace amalgam::mpitest;
 
 namespace {
 
-void waitForRootSolid() {
-    MPI_Request req;
-    MPI_Ibarrier(MPI_COMM_WORLD, &req);
-    int done = 0;
-    while (!done) {
-        MPI_Test(&req, &done, MPI_STATUS_IGNORE);
-        if (!done) std::this_thread::sleep_for(std::chrono::milliseconds(2));
-    }
-}
 
 struct SolidRun {
     Snapshot snap;
@@ -51,10 +42,10 @@ SolidRun runOn(const Config& cfg, double t, bool serial) {
         sim.initialize();
         sim.advance(t);
         r.steps = sim.state().step;
-        waitForRootSolid();
+        sleepingBarrier();
         r.snap = gather(sim.particles());
     } else {
-        waitForRootSolid();
+        sleepingBarrier();
         r.snap = gather(none);
     }
     return r;
