@@ -2,7 +2,7 @@
 # 0.15 m onto a plane: left an elastic jelly (bounces and keeps its shape), middle a plastic
 # jelly (phi = 10 deg, cohesion 2 kPa: dents and stays flattened a little), right a softer
 # plastic jelly (cohesion 500 Pa: slumps into a mound). The floor is 3 layers of wall
-# particles. dx = 0.01: 27.8k solid + 21.6k wall particles = 49.4k, the paper's ~50k.
+# particles with a low rim. dx = 0.01: 27.8k solid + 28.3k wall particles = 56.1k (the paper: ~50k).
 #
 # Shows: elastic and elastoplastic solids (Drucker-Prager, return mapping), solids on walls,
 # several solid materials in one scene. Colour by eps_p (plastic strain) or yielded.
@@ -37,10 +37,15 @@ bodies:
     kind: solid
     material: soft
     shape: {box: {lower: [0.3, 0.15, -0.1], upper: [0.51, 0.36, 0.11]}}
-  - name: floor
+  - name: floor                  # 3 layers, with a rim 3 layers high that catches what slides off
     kind: boundary
     material: elastic
-    shape: {box: {lower: [-0.6, -0.03, -0.3], upper: [0.6, 0.0, 0.3]}}
+    shape:
+      union:
+        - box: {lower: [-0.63, -0.03, -0.33], upper: [0.63, 0.0, 0.33]}
+        - difference:
+            - box: {lower: [-0.63, 0.0, -0.33], upper: [0.63, 0.03, 0.33]}
+            - box: {lower: [-0.6, 0.0, -0.3], upper: [0.6, 0.03, 0.3]}
 sph:
   dx: 0.01
   h_factor: 1.3

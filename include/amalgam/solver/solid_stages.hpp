@@ -20,7 +20,8 @@
 //!     the stress part for pairs with a solid. Between a solid i and a solid or wall j the
 //!     whole stress sigma = -p I + s uses the corrected gradients,
 //!       a_i += m_j (sigma_i / rho_i^2 . B_i gradW_ij + sigma_j / rho_j^2 . B_j gradW_ij)
-//!     (B_wall = I; antisymmetric in i, j, so momentum is conserved), plus Monaghan's
+//!     (B_wall = I; antisymmetric in i, j, so momentum is conserved; against a wall negative
+//!     pressures count as 0, so walls push but never pull), plus Monaghan's
 //!     artificial stress m_j f^n (R_i + R_j) . gradW_ij; a solid next to a fluid uses the
 //!     plain sums. For solids the velocity gradient L_i = sum_j V_j (v_j - v_i) (x) B_i gradW_ij
 //!     gives ds_i = s_dot(s*, p*, L_i) and the plastic multiplier. Fixed solids get ds and
@@ -225,8 +226,13 @@ AMALGAM_HD_INLINE void solidForcePair(const FluidParams& F, const SolidStagePara
         const Vec3 gj = solid_j ? B.get(j) * gw : gw;
         const real inv2i = real(1) / (V.rho[i] * V.rho[i]), inv2j = real(1) / (V.rho[j] * V.rho[j]);
         const real mj = V.m[j];
-        // fluidPair added -m_j (p_i/rho_i^2 + p_j/rho_j^2) gw: replace it by the corrected form
-        acc.f.a += (mj * V.p[i] * inv2i) * (gw - gi) + (mj * V.p[j] * inv2j) * (gw - gj);
+        // fluidPair added -m_j (p_i/rho_i^2 + p_j/rho_j^2) gw: replace it by the corrected form.
+        // A wall only pushes: against a wall both pressures count only in compression (a
+        // solid in tension is not pulled into the floor; no adhesion).
+        const bool wall_j = kj == kBoundary;
+        const real pi = V.p[i], pj = V.p[j];
+        const real pi_c = wall_j && pi < 0 ? real(0) : pi, pj_c = wall_j && pj < 0 ? real(0) : pj;
+        acc.f.a += (mj * inv2i) * (pi * gw - pi_c * gi) + (mj * inv2j) * (pj * gw - pj_c * gj);
         const SymTensor3 si = s.get(i);
         acc.f.a += (mj * inv2i) * (si * gi);
         // a wall carries the deviatoric stress extrapolated from its solid neighbours (stage 2a):
