@@ -6,7 +6,7 @@
 //!
 //! Host-visible: this header includes no CUDA header, so host code (the app, tests, the solver)
 //! can use it in any build. Without AMALGAM_ENABLE_CUDA the class exists but its constructor
-//! throws, and `cudaDeviceAvailable()` says why (src/gpu/cuda_stub.cpp).
+//! throws, and `cudaDeviceAvailable()` says why (src/gpu/cuda_absent.cpp).
 //!
 //! Data model: one device array per core Particles field (x y z vx vy vz ax ay az rho drho p m
 //! wvx wvy wvz id kind material), plus scratch (half-step velocity and density, sort keys, one

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: BSD-3-Clause
-//! \file cuda_stub.cpp
+//! \file cuda_absent.cpp
 //! \brief The CUDA backend's entry points in a build without CUDA: no device, and a stepper
 //! whose constructor says so. With AMALGAM_ENABLE_CUDA the real ones live in cuda/.
 #include <amalgam/core/config.hpp>
