@@ -187,55 +187,39 @@ inline std::string checkStiffness(const SolidParams& p, real rho, real h, real d
 
 enum class SolidPreset : int { ElasticJelly, PlasticJelly, DrySand20, DrySand30, DrySand40, WetSand, CohesiveSoil };
 
-//! Elastic jelly: E = 1e5 Pa, nu = 0.3, no yield (plasticity and both return mappings off).
-AMALGAM_HD_INLINE SolidParams presetElasticJelly(DPCone cone = DPCone::Compression3D) {
+//! A preset from its constants: psi = 0; `plastic` switches the flow rule and both return
+//! mappings on together.
+AMALGAM_HD_INLINE SolidParams makePreset(real E, real nu, real phi_deg, real cohesion, bool plastic, DPCone cone) {
     SolidParams p;
-    p.E = real(1e5);
-    p.nu = real(0.3);
-    p.phi = 0;
+    p.E = E;
+    p.nu = nu;
+    p.phi = degToRad(phi_deg);
     p.psi = 0;
-    p.cohesion = 0;
+    p.cohesion = cohesion;
     p.cone = cone;
-    p.plasticity = false;
-    p.tension_cracking = false;
-    p.stress_scaling = false;
+    p.plasticity = plastic;
+    p.tension_cracking = plastic;
+    p.stress_scaling = plastic;
     updateDerived(p);
     return p;
+}
+
+//! Elastic jelly: E = 1e5 Pa, nu = 0.3, no yield (plasticity and both return mappings off).
+AMALGAM_HD_INLINE SolidParams presetElasticJelly(DPCone cone = DPCone::Compression3D) {
+    return makePreset(real(1e5), real(0.3), 0, 0, false, cone);
 }
 
 //! Plastic jelly: E = 1e5 Pa, nu = 0.3, phi = 10 deg, psi = 0, cohesion 2 kPa; flow rule
 //! and both return mappings on. Yields at ~6 % shear strain.
 AMALGAM_HD_INLINE SolidParams presetPlasticJelly(DPCone cone = DPCone::Compression3D) {
-    SolidParams p;
-    p.E = real(1e5);
-    p.nu = real(0.3);
-    p.phi = degToRad(10);
-    p.psi = 0;
-    p.cohesion = real(2e3);
-    p.cone = cone;
-    p.plasticity = true;
-    p.tension_cracking = true;
-    p.stress_scaling = true;
-    updateDerived(p);
-    return p;
+    return makePreset(real(1e5), real(0.3), 10, real(2e3), true, cone);
 }
 
 //! Dry (cohesionless) sand: E = 3.537e5 Pa, nu = 0.3 (Klar et al. 2016 elastic constants),
 //! friction angle phi_deg (presets use 20, 30, 40), psi = 0, cohesion 0; flow rule and both
 //! return mappings on.
 AMALGAM_HD_INLINE SolidParams presetDrySand(real phi_deg = 30, DPCone cone = DPCone::Compression3D) {
-    SolidParams p;
-    p.E = real(3.537e5);
-    p.nu = real(0.3);
-    p.phi = degToRad(phi_deg);
-    p.psi = 0;
-    p.cohesion = 0;
-    p.cone = cone;
-    p.plasticity = true;
-    p.tension_cracking = true;
-    p.stress_scaling = true;
-    updateDerived(p);
-    return p;
+    return makePreset(real(3.537e5), real(0.3), phi_deg, 0, true, cone);
 }
 
 //! Wet sand: as dry sand with phi = 30 deg and an apparent (capillary) cohesion of 1 kPa.
@@ -249,18 +233,7 @@ AMALGAM_HD_INLINE SolidParams presetWetSand(DPCone cone = DPCone::Compression3D)
 //! Cohesive soil (clay-like): E = 1.8e6 Pa, nu = 0.3, phi = 20 deg, psi = 0, cohesion 5 kPa;
 //! flow rule and both return mappings on.
 AMALGAM_HD_INLINE SolidParams presetCohesiveSoil(DPCone cone = DPCone::Compression3D) {
-    SolidParams p;
-    p.E = real(1.8e6);
-    p.nu = real(0.3);
-    p.phi = degToRad(20);
-    p.psi = 0;
-    p.cohesion = real(5e3);
-    p.cone = cone;
-    p.plasticity = true;
-    p.tension_cracking = true;
-    p.stress_scaling = true;
-    updateDerived(p);
-    return p;
+    return makePreset(real(1.8e6), real(0.3), 20, real(5e3), true, cone);
 }
 
 AMALGAM_HD_INLINE SolidParams solidPreset(SolidPreset which, DPCone cone = DPCone::Compression3D) {
