@@ -2,7 +2,9 @@
 // comparing two gathered states field by field.
 #pragma once
 
+#include <amalgam/comm/communicator.hpp>
 #include <amalgam/deck/deck.hpp>
+#include <amalgam/solver/simulation.hpp>
 #include <amalgam/particles/particles.hpp>
 
 #include <catch2/catch.hpp>
@@ -142,6 +144,25 @@ struct Diff {
         return o.str();
     }
 };
+
+//! The deck run to time t on rank 0 alone (a communicator of size 1), the reference for the
+//! invariance tests; the other ranks sleep meanwhile. Every rank gets the gathered snapshot;
+//! `steps` (if given) is set on rank 0.
+inline Snapshot runOnRootOnly(const Config& cfg, double t, long* steps = nullptr) {
+    Communicator world;
+    auto solo = world.split(world.rank() == 0 ? 0 : 1);
+    Particles none;
+    if (world.rank() == 0) {
+        Simulation sim(cfg, *solo);
+        sim.initialize();
+        sim.advance(t);
+        if (steps) *steps = sim.state().step;
+        sleepingBarrier();
+        return gather(sim.particles());
+    }
+    sleepingBarrier();
+    return gather(none);
+}
 
 inline Diff compare(const Snapshot& a, const Snapshot& b) {
     Diff d;

@@ -42,21 +42,8 @@ RunResult runAll(const Config& cfg, double t) {
 
 //! The same deck on rank 0 alone (a communicator of size 1), to time t.
 RunResult runSerial(const Config& cfg, double t) {
-    Communicator world;
-    auto solo = world.split(world.rank() == 0 ? 0 : 1);
     RunResult r;
-    Particles none;
-    if (world.rank() == 0) {
-        Simulation sim(cfg, *solo);
-        sim.initialize();
-        sim.advance(t);
-        r.steps = sim.state().step;
-        sleepingBarrier();
-        r.snap = gather(sim.particles());
-    } else {
-        sleepingBarrier();
-        r.snap = gather(none);
-    }
+    r.snap = runOnRootOnly(cfg, t, &r.steps);
     return r;
 }
 

@@ -35,19 +35,7 @@ SolidRun runOn(const Config& cfg, double t, bool serial) {
         r.snap = gather(sim.particles());
         return r;
     }
-    auto solo = world.split(world.rank() == 0 ? 0 : 1);
-    Particles none;
-    if (world.rank() == 0) {
-        Simulation sim(cfg, *solo);
-        sim.initialize();
-        sim.advance(t);
-        r.steps = sim.state().step;
-        sleepingBarrier();
-        r.snap = gather(sim.particles());
-    } else {
-        sleepingBarrier();
-        r.snap = gather(none);
-    }
+    r.snap = runOnRootOnly(cfg, t, &r.steps);
     return r;
 }
 
