@@ -1,5 +1,6 @@
 # SPHERIC Test 2: 3D dam break with a box obstacle (Kleefsman et al. 2005; validation.md 1.4).
-# Tank 3.22 x 1 x 1 m (walls 3 layers thick, open top), water column x in [1.992, 3.22],
+# Tank 3.22 x 1 x 1 m (walls 0.08 m thick: 4 layers at
+# dx = 0.02, one kernel support; open top), water column x in [1.992, 3.22],
 # full width, 0.55 m deep; box obstacle [0.6635, 0.8245] x [0.2955, 0.6985] x [0, 0.161] m.
 #
 # Shows: the 3D fluid path; used by the benchmarks (Wendland kernel, h = 2 dx so the support
@@ -8,8 +9,8 @@
 #        mpirun -np 4 amalgam inputs/03_dambreak_3d_spheric/dambreak_3d.yaml --set sph.dx=0.01
 domain:
   dim: 3
-  lower: [-0.06, -0.06, -0.06]
-  upper: [3.28, 1.06, 1.2]
+  lower: [-0.08, -0.08, -0.08]
+  upper: [3.30, 1.08, 1.2]
 gravity: [0, 0, -9.81]
 materials:
   water:
@@ -29,7 +30,7 @@ bodies:
     shape:
       union:
         - difference:
-            - box: {lower: [-0.06, -0.06, -0.06], upper: [3.28, 1.06, 1.0]}
+            - box: {lower: [-0.08, -0.08, -0.08], upper: [3.30, 1.08, 1.0]}
             - box: {lower: [0, 0, 0], upper: [3.22, 1, 1.1]}
         - box: {lower: [0.6635, 0.2955, 0], upper: [0.8245, 0.6985, 0.161]}
 sph:
