@@ -2,13 +2,16 @@
 //! \file cuda_fluid_stepper.cu
 //! \brief CudaFluidStepper: device arrays, the neighbour rebuild (keys, CUB radix sort by
 //! (cell, id), cell ranges, reorder, cell tasks), the integrator, the checks and reductions,
-//! stage timing and the CUDA graph of one step. The neighbour sums are in neighbor_kernels.cuh.
+//! stage timing and the CUDA graph of one step. The neighbour sums are in neighbor_kernels.cuh
+//! (fluid) and solid_kernels.cuh (the elastoplastic solid's four stages).
 #include "cuda_util.cuh"
 #include "neighbor_kernels.hpp"
+#include "solid_kernels.hpp"
 
 #include <amalgam/gpu/cuda_fluid.hpp>
 #include <amalgam/gpu/time_step.hpp>
 #include <amalgam/neighbor/cell_list.hpp>
+#include <amalgam/solver/solid_stages.hpp>
 
 #include <cub/device/device_radix_sort.cuh>
 #include <cub/device/device_scan.cuh>
@@ -134,25 +137,34 @@ struct IntegratorView {
 };
 
 // Simulation::step, first loop (kick, drift, prediction), with the CPU's types and rounding:
-// hdt = real(0.5 dt); x += dt * vh in double (dt is double), stored as real.
+// hdt = real(0.5 dt); x += dt * vh in double (dt is double), stored as real. Fluids and solids
+// move; fixed solids keep x and v but integrate their density; walls keep everything.
 __global__ void kickDriftKernel(std::uint32_t n, const double* dt_dev, double dt_val, bool continuity,
                                 const IntegratorView I) {
     const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
     if (i >= n) return;
     const double dt = dt_dev ? *dt_dev : dt_val;
     const real hdt = static_cast<real>(0.5 * dt);
-    if (I.kind[i] != kFluid) {
+    const std::int32_t k = I.kind[i];
+    if (!movesKind(k)) {
         I.vhx[i] = I.vx[i];
         I.vhy[i] = I.vy[i];
         I.vhz[i] = I.vz[i];
         I.rhoh[i] = I.rho[i];
+        if (k == kFixedSolid) {
+            const real rhoh = addRn(I.rho[i], mulRn(hdt, I.drho[i]));
+            I.rhoh[i] = rhoh;
+            I.rho[i] = addRn(rhoh, mulRn(hdt, I.drho[i]));
+        }
         return;
     }
+    // solids always integrate their density (continuity), whatever sph.density says
+    const bool cont_i = continuity || k == kSolid;
     const real ax = I.ax[i], ay = I.ay[i], az = I.az[i];
     const real vhx = addRn(I.vx[i], mulRn(hdt, ax));
     const real vhy = addRn(I.vy[i], mulRn(hdt, ay));
     const real vhz = addRn(I.vz[i], mulRn(hdt, az));
-    const real rhoh = continuity ? addRn(I.rho[i], mulRn(hdt, I.drho[i])) : I.rho[i];
+    const real rhoh = cont_i ? addRn(I.rho[i], mulRn(hdt, I.drho[i])) : I.rho[i];
     I.vhx[i] = vhx;
     I.vhy[i] = vhy;
     I.vhz[i] = vhz;
@@ -163,20 +175,25 @@ __global__ void kickDriftKernel(std::uint32_t n, const double* dt_dev, double dt
     I.vx[i] = addRn(vhx, mulRn(hdt, ax));
     I.vy[i] = addRn(vhy, mulRn(hdt, ay));
     I.vz[i] = addRn(vhz, mulRn(hdt, az));
-    if (continuity) I.rho[i] = addRn(rhoh, mulRn(hdt, I.drho[i]));
+    if (cont_i) I.rho[i] = addRn(rhoh, mulRn(hdt, I.drho[i]));
 }
 
-// Simulation::step, last loop (final kick, pressure).
+// Simulation::step, last loop (final kick, pressure; the solids' pressure is then replaced by
+// the solid correct stage).
 __global__ void finalKickKernel(const __grid_constant__ FluidParams P, std::uint32_t n, const double* dt_dev,
                                 double dt_val, bool continuity, const IntegratorView I) {
     const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
-    if (i >= n || I.kind[i] != kFluid) return;
+    if (i >= n) return;
+    const std::int32_t k = I.kind[i];
+    if (!hasOwnDensity(k)) return;
     const double dt = dt_dev ? *dt_dev : dt_val;
     const real hdt = static_cast<real>(0.5 * dt);
-    I.vx[i] = addRn(I.vhx[i], mulRn(hdt, I.ax[i]));
-    I.vy[i] = addRn(I.vhy[i], mulRn(hdt, I.ay[i]));
-    I.vz[i] = addRn(I.vhz[i], mulRn(hdt, I.az[i]));
-    if (continuity) I.rho[i] = addRn(I.rhoh[i], mulRn(hdt, I.drho[i]));
+    if (k != kFixedSolid) {
+        I.vx[i] = addRn(I.vhx[i], mulRn(hdt, I.ax[i]));
+        I.vy[i] = addRn(I.vhy[i], mulRn(hdt, I.ay[i]));
+        I.vz[i] = addRn(I.vhz[i], mulRn(hdt, I.az[i]));
+    }
+    if (continuity || k != kFluid) I.rho[i] = addRn(I.rhoh[i], mulRn(hdt, I.drho[i]));
     I.p[i] = P.eos[I.material[i]].pressure(I.rho[i]);
 }
 
@@ -189,6 +206,8 @@ struct CheckView {
     Vec3 lower, upper;
     real max_density_deviation;
     int dim;
+    const real* s[6];            //!< deviatoric stress (solid decks; null otherwise)
+    bool cracks[kMaxMaterials];  //!< tension cracking on: the solid's density check is one-sided
 };
 
 __global__ void checkResetKernel(DeviceCheck* c, int count) {
@@ -213,8 +232,10 @@ __global__ void checkKernel(const __grid_constant__ FluidParams P, std::uint32_t
     if (i < n) {
         const bool finite = finiteReal(C.x[i]) && finiteReal(C.y[i]) && finiteReal(C.z[i]) && finiteReal(C.vx[i]) &&
                             finiteReal(C.vy[i]) && finiteReal(C.vz[i]) && finiteReal(C.rho[i]) &&
-                            finiteReal(C.ax[i]) && finiteReal(C.ay[i]) && finiteReal(C.az[i]) && finiteReal(C.p[i]);
-        const bool fluid = C.kind[i] == kFluid;
+                            finiteReal(C.ax[i]) && finiteReal(C.ay[i]) && finiteReal(C.az[i]) && finiteReal(C.p[i]) &&
+                            (!C.s[0] || (finiteReal(C.s[0][i]) && finiteReal(C.s[1][i]) && finiteReal(C.s[2][i]) &&
+                                         finiteReal(C.s[3][i]) && finiteReal(C.s[4][i]) && finiteReal(C.s[5][i])));
+        const std::int32_t k = C.kind[i];
         if (!finite) {
             bad_nan = i;
         } else {
@@ -222,12 +243,17 @@ __global__ void checkKernel(const __grid_constant__ FluidParams P, std::uint32_t
                 const real xd = d == 0 ? C.x[i] : (d == 1 ? C.y[i] : C.z[i]);
                 if (xd < C.lower[d] || xd > C.upper[d]) bad_dom = i;
             }
-            if (fluid) {
+            if (k == kFluid) {
                 const real rho0 = P.eos[C.material[i]].rho0;
                 if (std::abs(C.rho[i] / rho0 - 1) > C.max_density_deviation) bad_rho = i;
+            } else if (hasOwnDensity(k)) {
+                // solids with tension cracking: only compression is checked (Simulation::check)
+                const int m = C.material[i];
+                const real dev = C.rho[i] / P.eos[m].rho0 - 1;
+                if ((C.cracks[m] ? dev : std::abs(dev)) > C.max_density_deviation) bad_rho = i;
             }
         }
-        if (fluid) {
+        if (movesKind(k)) {
             const double vx = C.vx[i], vy = C.vy[i], vz = C.vz[i];
             const double ax = C.ax[i], ay = C.ay[i], az = C.az[i];
             v2 = __dadd_rn(__dadd_rn(__dmul_rn(vx, vx), __dmul_rn(vy, vy)), __dmul_rn(vz, vz));
@@ -307,10 +333,16 @@ using namespace detail;
 
 // ==================================================================== Impl
 
-enum Stage : int { kKeys, kSort, kRanges, kReorder, kDensity, kEos, kWalls, kForces, kKick, kFinal, kChecks, kCopies };
+enum Stage : int {
+    kKeys, kSort, kRanges, kReorder, kDensity, kEos, kWalls, kForces, kKick, kFinal, kChecks, kCopies,
+    kSolidPredict, kSolidCorrection, kSolidCorrect
+};
 
 // Particles::coreRealFields() order
 enum RealField : int { fX, fY, fZ, fVX, fVY, fVZ, fAX, fAY, fAZ, fRHO, fDRHO, fP, fM, fWVX, fWVY, fWVZ, kRealFields };
+// The solid module's fields, in Particles::realFields() order after the core ones: s, ds, R, B
+// (six components each, Tensor6 order), eps_p; plus the int field yielded.
+enum SolidField : int { sS = 0, sDS = 6, sR = 12, sB = 18, sEPS = 24, kSolidRealFields = 25 };
 
 struct CudaFluidStepper::Impl {
     Config cfg;
@@ -318,6 +350,11 @@ struct CudaFluidStepper::Impl {
     StepperOptions opt;
     NeighborKernels nk{};
     cudaStream_t stream{nullptr};
+
+    // elastoplastic solid (only when a material of the deck is a solid)
+    bool solids{false};
+    SolidStageParams sp{};
+    SolidKernels sk{};
 
     std::size_t n{0}, cap{0};
     bool continuity{true};
@@ -333,6 +370,12 @@ struct CudaFluidStepper::Impl {
     void* material{nullptr}; // int32
     real *vhx{nullptr}, *vhy{nullptr}, *vhz{nullptr}, *rhoh{nullptr};
     real* tmp_real{nullptr};
+    // solid fields (solid decks only): persistent ones, then the per-step scratch of the stages
+    real* sf[kSolidRealFields]{};
+    void* yielded{nullptr}; // int32
+    real* sh[6]{};          // s_half
+    real* lam{nullptr};     // plastic multiplier of the last force pass
+    void* yh{nullptr};      // int32: the half-step return mapping was active
     void* keys[2]{};         // uint64; the alternate one doubles as the int64 gather buffer
     void* vals[2]{};         // uint32; the alternate one doubles as the int32 gather buffer
     int key_sel{0}, val_sel{0};
@@ -379,6 +422,12 @@ struct CudaFluidStepper::Impl {
         nk = opt.fast_math ? neighborKernelsFast() : neighborKernelsPrecise();
         if (opt.use_graph) opt.time_stages = false;
         continuity = cfg.sph.density == DensityMethod::Continuity;
+        solids = configHasSolids(cfg);
+        if (solids) {
+            // the constants the CPU's SolidStages use (Simulation builds them the same way)
+            sp = makeSolidStageParams(cfg, fp.kernel);
+            sk = opt.fast_math ? solidKernelsFast() : solidKernelsPrecise();
+        }
         for (int d = 0; d < cfg.domain.dim; ++d)
             if (cfg.domain.periodic[static_cast<std::size_t>(d)])
                 throw std::invalid_argument("CudaFluidStepper: periodic domains need ghost images, not on the GPU yet");
@@ -471,6 +520,13 @@ struct CudaFluidStepper::Impl {
                                                          static_cast<int>(ncell + 1), stream));
         cub_bytes = std::max(sort_bytes, scan_bytes);
         cub_temp = alloc<unsigned char>(cub_bytes);
+        if (solids) {
+            for (real*& f : sf) f = alloc<real>(cap);
+            yielded = alloc<std::int32_t>(cap);
+            for (real*& f : sh) f = alloc<real>(cap);
+            lam = alloc<real>(cap);
+            yh = alloc<std::int32_t>(cap);
+        }
         grid_valid = false;
     }
 
@@ -501,9 +557,26 @@ struct CudaFluidStepper::Impl {
         CheckView c{rf[fX], rf[fY], rf[fZ], rf[fVX], rf[fVY], rf[fVZ], rf[fRHO], rf[fAX], rf[fAY], rf[fAZ], rf[fP],
                     static_cast<const std::int32_t*>(kind), static_cast<const std::int32_t*>(material),
                     static_cast<const std::int64_t*>(id), cfg.domain.lower, cfg.domain.upper,
-                    cfg.checks.max_density_deviation, cfg.domain.dim};
+                    cfg.checks.max_density_deviation, cfg.domain.dim, {}, {}};
+        for (int q = 0; q < 6; ++q) c.s[q] = solids ? sf[sS + q] : nullptr;
+        for (int m = 0; m < kMaxMaterials; ++m) c.cracks[m] = solids && sp.is_solid[m] && sp.mat[m].tension_cracking;
         return c;
     }
+    static solid::SymField symField(real* const* c) { return solid::SymField{{c[0], c[1], c[2], c[3], c[4], c[5]}}; }
+    //! What the solid stage bodies read and write (solid decks only).
+    SolidStageView solidView() const {
+        return SolidStageView{view(),
+                              SolidView{symField(sf + sS), symField(sf + sDS), symField(sf + sR), symField(sf + sB),
+                                        sf[sEPS], static_cast<std::int32_t*>(yielded)},
+                              SolidScratchView{symField(sh), lam, static_cast<std::int32_t*>(yh)},
+                              rf[fP],
+                              rf[fAX],
+                              rf[fAY],
+                              rf[fAZ],
+                              rf[fDRHO]};
+    }
+    //! The solid neighbour passes run per particle or over cell tasks (not queued).
+    LoopMode solidLoop() const { return opt.loop == LoopMode::PerParticle ? LoopMode::PerParticle : LoopMode::CellTasks; }
     TaskList taskList() const { return TaskList{tasks, task_offset + ncell}; }
     std::uint32_t n32() const { return static_cast<std::uint32_t>(n); }
 
@@ -535,9 +608,10 @@ struct CudaFluidStepper::Impl {
         for (const Mark& m : marks) {
             float ms = 0;
             AMALGAM_CUDA_CHECK(cudaEventElapsedTime(&ms, m.a, m.b));
-            double* slot[] = {&times.keys,   &times.sort,   &times.ranges,     &times.reorder,
-                              &times.density, &times.eos,   &times.walls,      &times.forces,
-                              &times.kick_drift, &times.final_kick, &times.checks, &times.copies};
+            double* slot[] = {&times.keys,          &times.sort,          &times.ranges,        &times.reorder,
+                              &times.density,       &times.eos,           &times.walls,         &times.forces,
+                              &times.kick_drift,    &times.final_kick,    &times.checks,        &times.copies,
+                              &times.solid_predict, &times.solid_correction, &times.solid_correct};
             *slot[m.stage] += ms;
         }
         marks.clear();
@@ -547,6 +621,10 @@ struct CudaFluidStepper::Impl {
     void requireGrid(const char* what) const {
         if (!grid_valid)
             throw std::logic_error(std::string("CudaFluidStepper::") + what + ": call rebuildNeighbors() first");
+    }
+    void requireSolids(const char* what) const {
+        if (!solids)
+            throw std::logic_error(std::string("CudaFluidStepper::") + what + ": the deck has no solid material");
     }
 
     // ---------------------------------------------------------------- stages (enqueue only)
@@ -626,6 +704,18 @@ struct CudaFluidStepper::Impl {
             reorderVoid<std::int64_t>(id, tmp64, perm);
             reorderVoid<std::int32_t>(kind, tmp32, perm);
             reorderVoid<std::int32_t>(material, tmp32, perm);
+            if (solids) {
+                // in a step B is recomputed for every particle (correction) before it is read,
+                // and the scratch is written (predict, forces) before it is read (correct)
+                for (int f = 0; f < kSolidRealFields; ++f)
+                    if (!in_step || f < sB || f >= sB + 6) reorderField(sf[f], tmp_real, perm);
+                reorderVoid<std::int32_t>(yielded, tmp32, perm);
+                if (!in_step) {
+                    for (real*& f : sh) reorderField(f, tmp_real, perm);
+                    reorderField(lam, tmp_real, perm);
+                    reorderVoid<std::int32_t>(yh, tmp32, perm);
+                }
+            }
         }
         if (opt.loop != LoopMode::PerParticle) {
             Scope t(*this, kRanges);
@@ -662,8 +752,39 @@ struct CudaFluidStepper::Impl {
         nk.walls(fp, view(), grid, n32(), out, opt.loop, taskList(), stream);
     }
 
+    // ---- solid stages (solid_kernels.cuh), in the order of Simulation::step()
+    void solidPredict(const double* dt_dev, double dt, bool half_step) {
+        requireSolids("computeSolidPredict");
+        requireGrid("computeSolidPredict");
+        Scope t(*this, kSolidPredict);
+        sk.predict(sp, fp, solidView(), n32(), half_step ? rhoh : nullptr, dt_dev, dt, stream);
+    }
+    void solidCorrection() {
+        requireSolids("computeSolidCorrection");
+        requireGrid("computeSolidCorrection");
+        Scope t(*this, kSolidCorrection);
+        sk.correction(sp, fp, solidView(), grid, n32(), solidLoop(), taskList(), stream);
+    }
+    void solidForces() {
+        requireSolids("computeSolidForces");
+        requireGrid("computeSolidForces");
+        Scope t(*this, kForces);
+        sk.forces(sp, fp, solidView(), grid, n32(), continuity, solidLoop(), taskList(), stream);
+    }
+    void solidCorrect(const double* dt_dev, double dt) {
+        requireSolids("computeSolidCorrect");
+        Scope t(*this, kSolidCorrect);
+        sk.correct(sp, fp, solidView(), n32(), dt_dev, dt, stream);
+    }
+
+    // Simulation::computeForces: with solids the correction pass, then the fused pass.
     void forces() {
         requireGrid("computeForces");
+        if (solids) {
+            solidCorrection();
+            solidForces();
+            return;
+        }
         Scope t(*this, kForces);
         const ForceOut out{rf[fAX], rf[fAY], rf[fAZ], rf[fDRHO], cfg.domain.dim, continuity};
         nk.forces(fp, view(), grid, n32(), out, opt.loop, taskList(), stream);
@@ -709,9 +830,12 @@ struct CudaFluidStepper::Impl {
         checkInto(0);
         rebuild(true);
         if (!continuity) density();
+        // solids: s_half, predicted s* (return-mapped), p*, R* before the walls read p
+        if (solids) solidPredict(d_dt, 0, true);
         walls();
         forces();
         finalKick(d_dt, 0);
+        if (solids) solidCorrect(d_dt, 0);
         checkInto(1);
         checkFinish(2);
     }
@@ -793,14 +917,24 @@ std::vector<real>* realVector(Particles& p, int f) {
     static_assert(sizeof(v) / sizeof(v[0]) == kRealFields, "one entry per device real field");
     return v[f];
 }
+std::vector<real>* solidVector(Particles& p, int f) {
+    std::vector<real>* v[] = {&p.sxx,  &p.sxy,  &p.sxz,  &p.syy,  &p.syz,  &p.szz,  &p.dsxx, &p.dsxy, &p.dsxz,
+                              &p.dsyy, &p.dsyz, &p.dszz, &p.rxx,  &p.rxy,  &p.rxz,  &p.ryy,  &p.ryz,  &p.rzz,
+                              &p.bxx,  &p.bxy,  &p.bxz,  &p.byy,  &p.byz,  &p.bzz,  &p.eps_p};
+    static_assert(sizeof(v) / sizeof(v[0]) == kSolidRealFields, "one entry per device solid field");
+    return v[f];
+}
 } // namespace
 
 void CudaFluidStepper::upload(const Particles& p) {
     Impl& s = *impl_;
     if (p.n_ghost > 0)
         throw std::invalid_argument("CudaFluidStepper::upload: ghost particles are not supported yet (single rank)");
-    if (p.solid_enabled)
-        throw std::invalid_argument("CudaFluidStepper::upload: the solid module has no GPU stage yet");
+    if (p.solid_enabled != s.solids)
+        throw std::invalid_argument(s.solids ? "CudaFluidStepper::upload: the deck has a solid material but the "
+                                               "particles have no solid fields (Particles::solid_enabled)"
+                                             : "CudaFluidStepper::upload: the particles carry solid fields but "
+                                               "the deck has no solid material");
     const std::size_t n = p.n_owned;
     AMALGAM_CUDA_CHECK(cudaStreamSynchronize(s.stream));
     if (n > s.cap || s.cap == 0) s.allocate(std::max<std::size_t>(n, 1));
@@ -834,6 +968,19 @@ void CudaFluidStepper::upload(const Particles& p) {
     put(s.material, p.material.data(), n * sizeof(std::int32_t));
     const std::size_t rb = std::max<std::size_t>(n, 1) * sizeof(real);
     for (real* z : {s.vhx, s.vhy, s.vhz, s.rhoh}) AMALGAM_CUDA_CHECK(cudaMemsetAsync(z, 0, rb, s.stream));
+    if (s.solids) {
+        for (int f = 0; f < kSolidRealFields; ++f) {
+            const std::vector<real>& v = *solidVector(q, f);
+            if (v.size() < n)
+                throw std::invalid_argument("CudaFluidStepper::upload: a solid field is shorter than n_owned");
+            put(s.sf[f], v.data(), n * sizeof(real));
+        }
+        if (p.yielded.size() < n) throw std::invalid_argument("CudaFluidStepper::upload: yielded is shorter than n_owned");
+        put(s.yielded, p.yielded.data(), n * sizeof(std::int32_t));
+        for (real* z : s.sh) AMALGAM_CUDA_CHECK(cudaMemsetAsync(z, 0, rb, s.stream));
+        AMALGAM_CUDA_CHECK(cudaMemsetAsync(s.lam, 0, rb, s.stream));
+        AMALGAM_CUDA_CHECK(cudaMemsetAsync(s.yh, 0, std::max<std::size_t>(n, 1) * sizeof(std::int32_t), s.stream));
+    }
     AMALGAM_CUDA_CHECK(cudaStreamSynchronize(s.stream));
     s.grid_valid = false;
 }
@@ -842,6 +989,7 @@ void CudaFluidStepper::download(Particles& p) const {
     Impl& s = *impl_;
     const std::size_t n = s.n;
     AMALGAM_CUDA_CHECK(cudaStreamSynchronize(s.stream));
+    p.solid_enabled = s.solids; // allocates (setOwned) the solid fields of a solid deck
     p.setOwned(n);
     if (n == 0) return;
     s.ensureStaging(n * 8);
@@ -855,6 +1003,10 @@ void CudaFluidStepper::download(Particles& p) const {
     items.push_back({s.id, p.id.data(), n * sizeof(std::int64_t)});
     items.push_back({s.kind, p.kind.data(), n * sizeof(std::int32_t)});
     items.push_back({s.material, p.material.data(), n * sizeof(std::int32_t)});
+    if (s.solids) {
+        for (int f = 0; f < kSolidRealFields; ++f) items.push_back({s.sf[f], solidVector(p, f)->data(), n * sizeof(real)});
+        items.push_back({s.yielded, p.yielded.data(), n * sizeof(std::int32_t)});
+    }
     // copy k to pinned buffer k % 2 while the host drains k - 1
     for (std::size_t k = 0; k <= items.size(); ++k) {
         if (k < items.size()) {
@@ -884,8 +1036,24 @@ void CudaFluidStepper::evaluate() {
     Impl& s = *impl_;
     s.rebuild(false);
     if (!s.continuity) s.density();
+    if (s.solids) s.solidPredict(nullptr, 0, false);
     s.walls();
     s.forces();
+}
+
+bool CudaFluidStepper::hasSolids() const { return impl_->solids; }
+void CudaFluidStepper::computeSolidPredict(double dt) { impl_->solidPredict(nullptr, dt, dt > 0); }
+void CudaFluidStepper::computeSolidCorrection() { impl_->solidCorrection(); }
+void CudaFluidStepper::computeSolidForces() { impl_->solidForces(); }
+void CudaFluidStepper::computeSolidCorrect(double dt) { impl_->solidCorrect(nullptr, dt); }
+
+void CudaFluidStepper::downloadHalfStepDensity(std::vector<real>& rho_half) const {
+    Impl& s = *impl_;
+    rho_half.assign(s.n, real(0));
+    if (s.n == 0) return;
+    AMALGAM_CUDA_CHECK(
+        cudaMemcpyAsync(rho_half.data(), s.rhoh, s.n * sizeof(real), cudaMemcpyDeviceToHost, s.stream));
+    AMALGAM_CUDA_CHECK(cudaStreamSynchronize(s.stream));
 }
 
 CheckResult CudaFluidStepper::check() {

@@ -16,6 +16,7 @@
 #pragma once
 
 #include "cuda_util.cuh"
+#include "loop_mappings.cuh"
 #include "neighbor_kernels.hpp"
 
 #include <amalgam/fluid/interact.hpp>
@@ -121,22 +122,7 @@ __device__ __forceinline__ void forceBodyQueued(const FluidParams& P, const Flui
     forceStore(P, i, acc, out);
 }
 
-// ---------------------------------------------------------------- thread mappings
-
-// Persistent warps over the task list (static round robin).
-template <class F>
-__device__ __forceinline__ void forEachTask(const TaskList& T, F&& f) {
-    const std::uint32_t lane = threadIdx.x & 31u;
-    const std::uint32_t warp = (blockIdx.x * blockDim.x + threadIdx.x) >> 5;
-    const std::uint32_t nwarps = (gridDim.x * blockDim.x) >> 5;
-    const std::uint32_t count = *T.count;
-    for (std::uint32_t t = warp; t < count; t += nwarps) {
-        const uint2 task = T.tasks[t];
-        const std::uint32_t i = task.x + lane;
-        if (i < task.y) f(i, lane);
-        __syncwarp();
-    }
-}
+// ---------------------------------------------------------------- kernels (mappings: loop_mappings.cuh)
 
 __global__ void __launch_bounds__(kNeighborBlock)
     densityPerParticle(const __grid_constant__ FluidParams P, const FluidView V, const CellGridView g,
@@ -187,31 +173,13 @@ __global__ void __launch_bounds__(kNeighborBlock)
 
 // ---------------------------------------------------------------- launchers
 
-int multiprocessors() {
-    static const int count = [] {
-        int dev = 0, sms = 0;
-        AMALGAM_CUDA_CHECK(cudaGetDevice(&dev));
-        AMALGAM_CUDA_CHECK(cudaDeviceGetAttribute(&sms, cudaDevAttrMultiProcessorCount, dev));
-        return sms;
-    }();
-    return count;
-}
-
-// Blocks of a persistent grid that fill every multiprocessor once.
-template <class K>
-unsigned int persistentBlocks(K kernel) {
-    int per_sm = 0;
-    AMALGAM_CUDA_CHECK(cudaOccupancyMaxActiveBlocksPerMultiprocessor(&per_sm, kernel, kNeighborBlock, 0));
-    return static_cast<unsigned int>((per_sm > 0 ? per_sm : 1) * multiprocessors());
-}
-
 void launchDensity(const FluidParams& P, const FluidView& V, const CellGridView& g, std::uint32_t n, real w0,
                    real* rho, LoopMode mode, const TaskList& T, cudaStream_t s) {
     if (n == 0) return;
     if (mode == LoopMode::PerParticle) {
         densityPerParticle<<<gridFor(n, kNeighborBlock), kNeighborBlock, 0, s>>>(P, V, g, n, w0, rho);
     } else {
-        static const unsigned int blocks = persistentBlocks(densityTasks);
+        static const unsigned int blocks = persistentBlocks(densityTasks, kNeighborBlock);
         densityTasks<<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, w0, rho);
     }
     AMALGAM_CUDA_LAUNCHED("density");
@@ -223,7 +191,7 @@ void launchWalls(const FluidParams& P, const FluidView& V, const CellGridView& g
     if (mode == LoopMode::PerParticle) {
         wallPerParticle<<<gridFor(n, kNeighborBlock), kNeighborBlock, 0, s>>>(P, V, g, n, out);
     } else {
-        static const unsigned int blocks = persistentBlocks(wallTasks);
+        static const unsigned int blocks = persistentBlocks(wallTasks, kNeighborBlock);
         wallTasks<<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, out);
     }
     AMALGAM_CUDA_LAUNCHED("walls");
@@ -235,10 +203,10 @@ void launchForces(const FluidParams& P, const FluidView& V, const CellGridView& 
     if (mode == LoopMode::PerParticle) {
         forcePerParticle<<<gridFor(n, kNeighborBlock), kNeighborBlock, 0, s>>>(P, V, g, n, out);
     } else if (mode == LoopMode::CellTasks) {
-        static const unsigned int blocks = persistentBlocks(forceTasks);
+        static const unsigned int blocks = persistentBlocks(forceTasks, kNeighborBlock);
         forceTasks<<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, out);
     } else {
-        static const unsigned int blocks = persistentBlocks(forceTasksQueued);
+        static const unsigned int blocks = persistentBlocks(forceTasksQueued, kNeighborBlock);
         forceTasksQueued<<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, out);
     }
     AMALGAM_CUDA_LAUNCHED("forces");

@@ -34,6 +34,12 @@ void CudaFluidStepper::computeForces() {}
 void CudaFluidStepper::kickDrift(double) {}
 void CudaFluidStepper::finalKick(double) {}
 void CudaFluidStepper::evaluate() {}
+bool CudaFluidStepper::hasSolids() const { return false; }
+void CudaFluidStepper::computeSolidPredict(double) {}
+void CudaFluidStepper::computeSolidCorrection() {}
+void CudaFluidStepper::computeSolidForces() {}
+void CudaFluidStepper::computeSolidCorrect(double) {}
+void CudaFluidStepper::downloadHalfStepDensity(std::vector<real>& rho_half) const { rho_half.clear(); }
 CheckResult CudaFluidStepper::check() { return {}; }
 StepMaxima CudaFluidStepper::maxima() { return {}; }
 double CudaFluidStepper::computeTimeStep(std::string&) { return 0; }

@@ -1,21 +1,19 @@
 // SPDX-License-Identifier: BSD-3-Clause
 #include <amalgam/gpu/time_step.hpp>
+#include <amalgam/solver/solid_stages.hpp>
 
 #include <algorithm>
 #include <cmath>
 
 namespace amalgam {
 
-double timeStepFromMaxima(const Config& cfg, const FluidParams& fp, double vmax, double amax,
+double timeStepFromMaxima(const Config& cfg, const FluidParams& fp, double cmax, double vmax, double amax,
                           std::string& limiter) {
-    // Same arithmetic, in the same order, as Simulation::computeTimeStep.
     const real h = fp.kernel.h;
-    double cmax = 0, dt_visc = 1e300;
-    for (int m = 0; m < fp.n_materials; ++m) {
-        cmax = std::max(cmax, double(fp.eos[m].c0));
+    double dt_visc = 1e300;
+    for (int m = 0; m < fp.n_materials; ++m)
         if (fp.mu[m] > 0)
             dt_visc = std::min(dt_visc, double(cfg.time.cfl_viscous) * h * h * fp.eos[m].rho0 / fp.mu[m]);
-    }
     double dt = cfg.time.cfl_acoustic * h / (cmax + vmax);
     limiter = "acoustic";
     if (amax > 0) {
@@ -34,6 +32,11 @@ double timeStepFromMaxima(const Config& cfg, const FluidParams& fp, double vmax,
         limiter = "dt_max";
     }
     return dt;
+}
+
+double timeStepFromMaxima(const Config& cfg, const FluidParams& fp, double vmax, double amax,
+                          std::string& limiter) {
+    return timeStepFromMaxima(cfg, fp, maxSignalSpeed(cfg), vmax, amax, limiter);
 }
 
 } // namespace amalgam

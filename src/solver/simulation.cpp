@@ -115,8 +115,6 @@ std::string Simulation::useCuda() {
     std::string why;
     if (!gpu::cudaDeviceAvailable(&why)) return "no CUDA device: " + why;
     if (comm_.size() > 1) return "the CUDA backend runs one rank so far (this run has " + std::to_string(comm_.size()) + ")";
-    for (const auto& m : cfg_.materials)
-        if (m.solid.enabled) return "solid materials run on the CPU so far (material '" + m.name + "')";
     for (bool per : cfg_.domain.periodic)
         if (per) return "periodic domains run on the CPU so far";
     want_gpu_ = true;
@@ -176,7 +174,7 @@ void Simulation::stepGpu() {
     }
     std::string lim;
     const double dt_new =
-        timeStepFromMaxima(cfg_, fp_, std::sqrt(r.maxima.vmax2), std::sqrt(r.maxima.amax2), lim);
+        timeStepFromMaxima(cfg_, fp_, c_signal_, std::sqrt(r.maxima.vmax2), std::sqrt(r.maxima.amax2), lim);
     if (st_.dt_first <= 0) st_.dt_first = dt_new;
     if (dt_new < cfg_.checks.min_dt_ratio * st_.dt_first) {
         std::ostringstream o;
@@ -375,7 +373,6 @@ void Simulation::refresh() {
 }
 
 double Simulation::computeTimeStep(std::string& limiter) const {
-    const real h = fp_.kernel.h;
     double vmax2 = 0, amax2 = 0;
     const long n = static_cast<long>(p_.n_owned);
 #pragma omp parallel for reduction(max : vmax2, amax2)
@@ -389,21 +386,8 @@ double Simulation::computeTimeStep(std::string& limiter) const {
     const double vmax = std::sqrt(comm_.max(vmax2));
     const double amax = std::sqrt(comm_.max(amax2));
     // the largest signal speed: max(c0, c_P) over the materials (c_P = sqrt((K + 4G/3)/rho0)
-    // of solids; for a fluid-only deck the largest c0)
-    const double cmax = c_signal_;
-    double dt_visc = 1e300;
-    for (int m = 0; m < fp_.n_materials; ++m) {
-        if (fp_.mu[m] > 0) dt_visc = std::min(dt_visc, double(cfg_.time.cfl_viscous) * h * h * fp_.eos[m].rho0 / fp_.mu[m]);
-    }
-    double dt = cfg_.time.cfl_acoustic * h / (cmax + vmax);
-    limiter = "acoustic";
-    if (amax > 0) {
-        const double dt_f = cfg_.time.cfl_force * std::sqrt(h / amax);
-        if (dt_f < dt) { dt = dt_f; limiter = "force"; }
-    }
-    if (dt_visc < dt) { dt = dt_visc; limiter = "viscous"; }
-    if (cfg_.time.dt_max < dt) { dt = cfg_.time.dt_max; limiter = "dt_max"; }
-    return dt;
+    // of solids; for a fluid-only deck the largest c0); the GPU path uses the same formula
+    return timeStepFromMaxima(cfg_, fp_, c_signal_, vmax, amax, limiter);
 }
 
 void Simulation::check(const char* where) {

@@ -94,58 +94,41 @@ void requireAllocated(const Particles& p) {
 
 SolidStages::SolidStages(const Config& cfg, const Kernel& kernel) : prm_(makeSolidStageParams(cfg, kernel)) {}
 
+SolidStageView SolidStages::stageView(Particles& p) {
+    using solid::SymField;
+    return SolidStageView{fluidView(p),
+                          solidView(p),
+                          SolidScratchView{SymField{{sh_[0].data(), sh_[1].data(), sh_[2].data(), sh_[3].data(),
+                                                     sh_[4].data(), sh_[5].data()}},
+                                           lam_.data(), yh_.data()},
+                          p.p.data(),
+                          p.ax.data(),
+                          p.ay.data(),
+                          p.az.data(),
+                          p.drho.data()};
+}
+
 void SolidStages::predict(Particles& p, const FluidParams& F, const real* rho_half, real hdt) {
     requireAllocated(p);
     const long n = static_cast<long>(p.n_owned);
     for (auto& v : sh_) v.resize(p.n_owned);
     yh_.resize(p.n_owned);
-    const SolidView S = solidView(p);
+    const SolidStageView A = stageView(p);
     const SolidStageParams& P = prm_;
 #pragma omp parallel for schedule(static)
-    for (long ii = 0; ii < n; ++ii) {
-        const auto i = static_cast<std::uint32_t>(ii);
-        yh_[i] = 0;
-        if (!solid::isSolidKind(p.kind[i])) continue;
-        const int m = p.material[i];
-        SymTensor3 s_half, s_pred, R;
-        real p_pred = 0;
-        bool y = false;
-        const real rh = rho_half ? rho_half[i] : p.rho[i];
-        const real dep = solidPredictParticle(P.mat[m], F.eos[m], P.pair.as_eps, P.dim, S.s.get(i), S.ds.get(i), rh,
-                                              p.rho[i], hdt, s_half, s_pred, p_pred, R, &y);
-        sh_[0][i] = s_half.xx; sh_[1][i] = s_half.xy; sh_[2][i] = s_half.xz;
-        sh_[3][i] = s_half.yy; sh_[4][i] = s_half.yz; sh_[5][i] = s_half.zz;
-        S.s.set(i, s_pred);
-        S.R.set(i, R);
-        p.p[i] = p_pred;
-        if (hdt > 0) {
-            S.eps_p[i] += dep;
-            yh_[i] = y ? 1 : 0;
-        }
-    }
+    for (long ii = 0; ii < n; ++ii) solidPredictBody(P, F, A, rho_half, hdt, static_cast<std::uint32_t>(ii));
 }
 
 std::size_t SolidStages::correction(Particles& p, const FluidParams& F, const CellGridView& g, const real* xs,
                                    const real* ys, const real* zs) {
     requireAllocated(p);
     const long n = static_cast<long>(p.n_owned);
-    const FluidView V = fluidView(p);
-    const SolidView S = solidView(p);
+    const SolidStageView A = stageView(p);
     const SolidStageParams& P = prm_;
     long singular = 0;
 #pragma omp parallel for schedule(dynamic, 256) reduction(+ : singular)
-    for (long ii = 0; ii < n; ++ii) {
-        const auto i = static_cast<std::uint32_t>(ii);
-        SymTensor3 B = solid::symIdentity();
-        const std::int32_t k = p.kind[i];
-        if (solid::isSolidKind(k) && P.correct[p.material[i]]) {
-            const SymTensor3 M = kernelMomentSum(F, V, g, xs, ys, zs, i);
-            if (!correctionMatrix(M, P.dim, P.min_det, B)) ++singular;
-        } else if (k == kBoundary) {
-            S.s.set(i, wallStressSum(F, V, S.s, g, xs, ys, zs, i));
-        }
-        S.B.set(i, B);
-    }
+    for (long ii = 0; ii < n; ++ii)
+        if (solidCorrectionBody(P, F, A, g, xs, ys, zs, static_cast<std::uint32_t>(ii))) ++singular;
     return static_cast<std::size_t>(singular);
 }
 
@@ -153,63 +136,22 @@ void SolidStages::forces(Particles& p, const FluidParams& F, const CellGridView&
                          const real* zs, bool continuity) {
     requireAllocated(p);
     const long n = static_cast<long>(p.n_owned);
-    lam_.assign(p.n_owned, 0);
-    const FluidView V = fluidView(p);
-    const SolidView S = solidView(p);
+    lam_.resize(p.n_owned);
+    const SolidStageView A = stageView(p);
     const SolidStageParams& P = prm_;
-    const bool dim3 = P.dim == 3;
 #pragma omp parallel for schedule(dynamic, 256)
-    for (long ii = 0; ii < n; ++ii) {
-        const auto i = static_cast<std::uint32_t>(ii);
-        const std::int32_t k = p.kind[i];
-        if (!hasOwnDensity(k)) {
-            p.ax[i] = p.ay[i] = p.az[i] = 0;
-            p.drho[i] = 0;
-            continue;
-        }
-        const SolidForceAccum acc = solidForceSum(F, P, V, S.s, S.R, S.B, g, xs, ys, zs, i);
-        if (movesKind(k)) {
-            p.ax[i] = acc.f.a.x + F.g.x;
-            p.ay[i] = acc.f.a.y + F.g.y;
-            p.az[i] = dim3 ? acc.f.a.z + F.g.z : 0;
-        } else {
-            p.ax[i] = p.ay[i] = p.az[i] = 0;
-        }
-        const bool solid_i = solid::isSolidKind(k);
-        p.drho[i] = (continuity || solid_i) ? acc.f.drho : 0; // solids always integrate their density
-        if (solid_i) {
-            const int m = p.material[i];
-            real lam = 0;
-            const SymTensor3 ds = solid::deviatoricStressRate(S.s.get(i), p.p[i], acc.L, P.mat[m], &lam);
-            S.ds.set(i, ds);
-            lam_[i] = lam;
-        }
-    }
+    for (long ii = 0; ii < n; ++ii) solidForceBody(P, F, A, g, xs, ys, zs, continuity, static_cast<std::uint32_t>(ii));
 }
 
 void SolidStages::correct(Particles& p, const FluidParams& F, real hdt, real dt) {
     requireAllocated(p);
     const long n = static_cast<long>(p.n_owned);
-    if (sh_[0].size() < p.n_owned || lam_.size() < p.n_owned)
+    if (sh_[0].size() < p.n_owned || lam_.size() < p.n_owned || yh_.size() < p.n_owned)
         throw std::logic_error("solid stages: correct() without predict() and forces() of this step");
-    const SolidView S = solidView(p);
+    const SolidStageView A = stageView(p);
     const SolidStageParams& P = prm_;
 #pragma omp parallel for schedule(static)
-    for (long ii = 0; ii < n; ++ii) {
-        const auto i = static_cast<std::uint32_t>(ii);
-        if (!solid::isSolidKind(p.kind[i])) continue;
-        const int m = p.material[i];
-        const SymTensor3 s_half{sh_[0][i], sh_[1][i], sh_[2][i], sh_[3][i], sh_[4][i], sh_[5][i]};
-        SymTensor3 s;
-        real pr = 0;
-        bool y = false;
-        const real dep = solidCorrectParticle(P.mat[m], F.eos[m], s_half, S.ds.get(i), lam_[i], p.rho[i], hdt, dt, s,
-                                              pr, &y);
-        S.s.set(i, s);
-        p.p[i] = pr;
-        S.eps_p[i] += dep;
-        S.yielded[i] = (y || yh_[i]) ? 1 : 0;
-    }
+    for (long ii = 0; ii < n; ++ii) solidCorrectBody(P, F, A, hdt, dt, static_cast<std::uint32_t>(ii));
 }
 
 } // namespace amalgam

@@ -1,8 +1,11 @@
 // SPDX-License-Identifier: BSD-3-Clause
 //! \file cuda_fluid.hpp
-//! \brief Device-resident WCSPH fluid stepper: the particles live on the GPU and every stage of
-//! Simulation::step() runs there, calling the same AMALGAM_HD physics (fluidPair, wallPair,
-//! wallFinish, densityPair, forEachNeighbor, TaitEos) as the CPU loops in src/solver.
+//! \brief Device-resident SPH stepper: the particles live on the GPU and every stage of
+//! Simulation::step() runs there, calling the same AMALGAM_HD physics as the CPU loops in
+//! src/solver: for the fluid fluidPair, wallPair, wallFinish, densityPair, TaitEos; for the
+//! elastoplastic solid the stage bodies of solver/solid_stages.hpp (solidPredictBody,
+//! solidCorrectionBody, solidForceBody, solidCorrectBody); forEachNeighbor for every
+//! neighbour sum. (The class keeps its first name, CudaFluidStepper.)
 //!
 //! Host-visible: this header includes no CUDA header, so host code (the app, tests, the solver)
 //! can use it in any build. Without AMALGAM_ENABLE_CUDA the class exists but its constructor
@@ -10,12 +13,20 @@
 //!
 //! Data model: one device array per core Particles field (x y z vx vy vz ax ay az rho drho p m
 //! wvx wvy wvz id kind material), plus scratch (half-step velocity and density, sort keys, one
-//! gather buffer, cell ranges and tasks). `rebuildNeighbors()` sorts by (cell, global id) with a
-//! CUB radix sort and moves every field, so device slot k is entry k of the CPU's (cell, id)
-//! index (CellList::index): every neighbour sum visits the same neighbours in the same order.
+//! gather buffer, cell ranges and tasks). A deck with a solid material (configHasSolids) adds
+//! the solid module's fields (s, ds, R, B: six each; eps_p, yielded) and the per-step scratch
+//! of its stages (s_half, lambda, half-step yield flag); a fluid-only deck allocates none of
+//! them. `rebuildNeighbors()` sorts by (cell, global id) with a CUB radix sort and moves every
+//! field, so device slot k is entry k of the CPU's (cell, id) index (CellList::index): every
+//! neighbour sum visits the same neighbours in the same order.
 //!
-//! Single rank for now: upload() refuses ghosts (n_ghost > 0) and the solid fields, and the
-//! constructor refuses periodic domains.
+//! A module adds its GPU stages as the solid did (ARCHITECTURE.md, "Adding the GPU stage of a
+//! new module"): stage bodies in its AMALGAM_HD header, kernels in cuda/<module>_kernels.cuh,
+//! its fields in the device storage (allocated only when the deck enables it, moved by the
+//! rebuild, uploaded and downloaded), its stage calls in enqueueStep() and evaluate().
+//!
+//! Single rank for now: upload() refuses ghosts (n_ghost > 0) and the constructor refuses
+//! periodic domains.
 #pragma once
 
 #include <amalgam/deck/config.hpp>
@@ -25,6 +36,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace amalgam::gpu {
 
@@ -46,7 +58,8 @@ struct CheckResult {
     bool ok() const { return failure == CheckFailure::None; }
 };
 
-//! Max |v|^2 and |a|^2 over fluid particles (double, as Simulation::computeTimeStep).
+//! Max |v|^2 and |a|^2 over the moving particles, fluids and solids (double, as
+//! Simulation::computeTimeStep).
 struct StepMaxima {
     double vmax2{0}, amax2{0};
 };
@@ -62,12 +75,13 @@ struct StepReport {
 //! Accumulated device time per stage [ms] (cudaEvents; only with StepperOptions::time_stages).
 struct StageTimes {
     double keys{0}, sort{0}, ranges{0}, reorder{0};
-    double density{0}, eos{0}, walls{0}, forces{0};
+    double density{0}, eos{0}, walls{0}, forces{0}; //!< forces: the fused solid pass on solid decks
     double kick_drift{0}, final_kick{0}, checks{0}, copies{0};
+    double solid_predict{0}, solid_correction{0}, solid_correct{0}; //!< solid stages 1, 2a, 3
     long steps{0};
     double total() const {
         return keys + sort + ranges + reorder + density + eos + walls + forces + kick_drift + final_kick + checks +
-               copies;
+               copies + solid_predict + solid_correction + solid_correct;
     }
 };
 
@@ -79,12 +93,15 @@ enum class LoopMode : int {
 };
 
 struct StepperOptions {
+    //! The solid neighbour passes run per particle (PerParticle) or over cell tasks (both
+    //! CellTasks modes); the fluid force pass of a fluid-only deck uses every mode.
     LoopMode loop{LoopMode::CellTasksQueued};
-    //! Neighbour kernels (density, walls, forces) from the translation unit built with
-    //! -prec-div=false -prec-sqrt=false -ftz=true (float only; in double it is the same code).
+    //! Neighbour and solid kernels from the translation units built with -prec-div=false
+    //! -prec-sqrt=false -ftz=true (float only; in double it is the same code).
     bool fast_math{false};
     //! Capture step() once in a CUDA graph and replay it (for small, launch-bound scenes).
-    //! The rebuild then copies gathered fields back instead of swapping buffers.
+    //! The rebuild then copies gathered fields back instead of swapping buffers. Solid decks
+    //! too (the solid stages read dt from the device like the integrator).
     bool use_graph{false};
     //! Record cudaEvents around every stage (StageTimes). Off in graph mode.
     bool time_stages{false};
@@ -105,33 +122,55 @@ public:
     CudaFluidStepper(const CudaFluidStepper&) = delete;
     CudaFluidStepper& operator=(const CudaFluidStepper&) = delete;
 
-    //! Copy all fields of owned particles to the device (through pinned buffers). The device
-    //! order is the host order until the next rebuildNeighbors(). Throws if p.n_ghost > 0.
+    //! Copy all fields of owned particles to the device (through pinned buffers), the solid
+    //! fields too on a solid deck. The device order is the host order until the next
+    //! rebuildNeighbors(). Throws if p.n_ghost > 0, or if p.solid_enabled differs from
+    //! hasSolids().
     void upload(const Particles& p);
-    //! Copy all fields back (device order); p gets n_owned = size(), n_ghost = 0.
+    //! Copy all fields back (device order); p gets n_owned = size(), n_ghost = 0, and
+    //! solid_enabled = hasSolids() with the solid fields.
     void download(Particles& p) const;
     std::size_t size() const;
+    //! A material of the deck is a solid: the solid fields and stages are on.
+    bool hasSolids() const;
 
     // ---- stages of Simulation, same semantics, all on the device (asynchronous) ----
     void rebuildNeighbors();          //!< keys, radix sort by (cell, id), cell ranges, reorder
     void computeDensitySummation();   //!< rho of fluid = m W(0) + sum densityPair
     void computeWalls();              //!< fluid p from the EOS, then Adami walls (p, rho, m, v_noslip)
-    void computeForces();             //!< a, drho of fluid (0 for walls)
-    void kickDrift(double dt);        //!< first half of step(): vh, rhoh, x, predicted v, rho
-    void finalKick(double dt);        //!< last part of step(): v, rho, p
-    //! rebuild + (summation) + walls + forces at the current state, like Simulation::evaluate().
+    //! a, drho of fluid (0 for walls); with solids Simulation::computeForces: the correction
+    //! pass (computeSolidCorrection) and the fused pass (computeSolidForces).
+    void computeForces();
+    //! First half of step(): vh, rhoh, x, predicted v, rho (fluids and solids move; fixed
+    //! solids integrate their density only).
+    void kickDrift(double dt);
+    //! Last loop of step(): v, rho, p (without the solid correct stage).
+    void finalKick(double dt);
+    //! rebuild + (summation) + (solid predict, dt = 0) + walls + forces at the current state,
+    //! like Simulation::evaluate().
     void evaluate();
+
+    // ---- solid stages (solid_stages.hpp; throw std::logic_error on a deck without solids)
+    //! Stage 1 (Simulation::computeSolidPredict). dt = 0: an evaluation (rho_half = rho);
+    //! dt > 0: after kickDrift(dt) and the rebuild, with kickDrift's half-step density.
+    void computeSolidPredict(double dt);
+    void computeSolidCorrection(); //!< stage 2a: B of solids, Shepard wall stress
+    void computeSolidForces();     //!< stage 2b: the fused pass (a, drho of all; ds, lambda of solids)
+    void computeSolidCorrect(double dt); //!< stage 3, after finalKick(dt): s, p, eps_p, yielded
+    //! The half-step density of the last kickDrift (device order), as Simulation's rhoh.
+    void downloadHalfStepDensity(std::vector<real>& rho_half) const;
 
     //! Run-time check over owned particles (synchronises).
     CheckResult check();
-    //! Max |v|^2, |a|^2 over fluid (synchronises).
+    //! Max |v|^2, |a|^2 over the moving particles (synchronises).
     StepMaxima maxima();
     //! Simulation::computeTimeStep on the device maxima (synchronises).
     double computeTimeStep(std::string& limiter);
 
     //! One whole step with time step dt (Simulation::step without the backup, the time
-    //! bookkeeping and the dt-collapse check): kickDrift, check, rebuild, [density], walls,
-    //! forces, finalKick, check + maxima. One synchronisation at the end.
+    //! bookkeeping and the dt-collapse check): kickDrift, check, rebuild, [density],
+    //! [solid predict], walls, forces, finalKick, [solid correct], check + maxima. One
+    //! synchronisation at the end.
     StepReport step(double dt);
 
     //! Wait for all queued device work.

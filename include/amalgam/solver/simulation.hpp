@@ -95,7 +95,8 @@ public:
 
     //! Run the steps on the GPU (CUDA backend). Call before initialize() / restart().
     //! Returns an empty string, or why the GPU path cannot run this deck here (no device, more
-    //! than one rank, solid materials, periodic domains: those run on the CPU so far).
+    //! than one rank, periodic domains: those run on the CPU so far). Fluids, walls and the
+    //! elastoplastic solid (kinds solid and fixed solid) all run on the GPU.
     std::string useCuda();
     bool onGpu() const { return want_gpu_; }
 

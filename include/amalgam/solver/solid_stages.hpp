@@ -277,6 +277,121 @@ AMALGAM_HD_INLINE SolidForceAccum solidForceSum(const FluidParams& F, const Soli
     return acc;
 }
 
+// ------------------------------------------------------------------ stage bodies (HD)
+//
+// The body of each stage loop for one particle i: the CPU loops (SolidStages, OpenMP over the
+// owned slots) and the CUDA kernels (cuda/solid_kernels.cuh, one thread per slot or cell
+// tasks) call these same functions, so the two backends run one piece of code per stage.
+// The neighbour bodies take the neighbour index as forEachNeighborAt does: the CPU passes its
+// (cell, id) index view and sorted position copies, the GPU its direct view and the particle
+// arrays themselves (xs = V.x: device slot k is sorted entry k).
+
+//! Per-step scratch of the solid stages (owned slots; host or device memory): s_half and the
+//! half-step yield flag from predict, the multiplier from the force pass; read by correct.
+struct SolidScratchView {
+    solid::SymField s_half;
+    real* lam;
+    std::int32_t* yh;
+};
+
+//! Everything the stage bodies read and write (raw pointers; host or device memory).
+struct SolidStageView {
+    FluidView V;               //!< x, v, rho, p, m, kind, material, wall velocity (read)
+    SolidView S;               //!< s, ds, R, B, eps_p, yielded
+    SolidScratchView W;        //!< per-step scratch
+    real* p;                   //!< the pressure array of V.p (predict and correct write it)
+    real *ax, *ay, *az, *drho; //!< the force pass's outputs
+};
+
+//! Stage 1, particle i (solids; other kinds only clear their half-step yield flag).
+//! `rho_half` null: the density rho (an evaluation without a step, or summation density).
+AMALGAM_HD_INLINE void solidPredictBody(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
+                                        const real* rho_half, real hdt, std::uint32_t i) {
+    A.W.yh[i] = 0;
+    if (!solid::isSolidKind(A.V.kind[i])) return;
+    const int m = A.V.material[i];
+    SymTensor3 s_half, s_pred, R;
+    real p_pred = 0;
+    bool y = false;
+    const real rh = rho_half ? rho_half[i] : A.V.rho[i];
+    const real dep = solidPredictParticle(P.mat[m], F.eos[m], P.pair.as_eps, P.dim, A.S.s.get(i), A.S.ds.get(i), rh,
+                                          A.V.rho[i], hdt, s_half, s_pred, p_pred, R, &y);
+    A.W.s_half.set(i, s_half);
+    A.S.s.set(i, s_pred);
+    A.S.R.set(i, R);
+    A.p[i] = p_pred;
+    if (hdt > 0) {
+        A.S.eps_p[i] += dep;
+        A.W.yh[i] = y ? 1 : 0;
+    }
+}
+
+//! Stage 2a, particle i: B of a solid (identity where its material has the correction off, or
+//! M is near singular: returns true then), the Shepard wall stress of a wall, identity B for
+//! every other kind. Walls write their own s and read only their solid neighbours' s, so the
+//! stage has no read-after-write between particles.
+AMALGAM_HD_INLINE bool solidCorrectionBody(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
+                                           const CellGridView& g, const real* xs, const real* ys, const real* zs,
+                                           std::uint32_t i) {
+    SymTensor3 B = solid::symIdentity();
+    bool singular = false;
+    const std::int32_t k = A.V.kind[i];
+    if (solid::isSolidKind(k) && P.correct[A.V.material[i]]) {
+        const SymTensor3 M = kernelMomentSum(F, A.V, g, xs, ys, zs, i);
+        singular = !correctionMatrix(M, P.dim, P.min_det, B);
+    } else if (k == kBoundary) {
+        A.S.s.set(i, wallStressSum(F, A.V, A.S.s, g, xs, ys, zs, i));
+    }
+    A.S.B.set(i, B);
+    return singular;
+}
+
+//! Stage 2b, particle i of any kind: a (with gravity; 0 for walls and fixed solids), drho
+//! (fluids when `continuity`; solids always), and for solids ds and the multiplier.
+AMALGAM_HD_INLINE void solidForceBody(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
+                                      const CellGridView& g, const real* xs, const real* ys, const real* zs,
+                                      bool continuity, std::uint32_t i) {
+    const std::int32_t k = A.V.kind[i];
+    A.W.lam[i] = 0;
+    if (!hasOwnDensity(k)) {
+        A.ax[i] = A.ay[i] = A.az[i] = 0;
+        A.drho[i] = 0;
+        return;
+    }
+    const SolidForceAccum acc = solidForceSum(F, P, A.V, A.S.s, A.S.R, A.S.B, g, xs, ys, zs, i);
+    if (movesKind(k)) {
+        A.ax[i] = acc.f.a.x + F.g.x;
+        A.ay[i] = acc.f.a.y + F.g.y;
+        A.az[i] = P.dim == 3 ? acc.f.a.z + F.g.z : real(0);
+    } else {
+        A.ax[i] = A.ay[i] = A.az[i] = 0;
+    }
+    const bool solid_i = solid::isSolidKind(k);
+    A.drho[i] = (continuity || solid_i) ? acc.f.drho : real(0); // solids always integrate their density
+    if (solid_i) {
+        real lam = 0;
+        const SymTensor3 ds = solid::deviatoricStressRate(A.S.s.get(i), A.V.p[i], acc.L, P.mat[A.V.material[i]], &lam);
+        A.S.ds.set(i, ds);
+        A.W.lam[i] = lam;
+    }
+}
+
+//! Stage 3, particle i (solids only), after the second kick set rho: s, p, eps_p, yielded.
+AMALGAM_HD_INLINE void solidCorrectBody(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
+                                        real hdt, real dt, std::uint32_t i) {
+    if (!solid::isSolidKind(A.V.kind[i])) return;
+    const int m = A.V.material[i];
+    SymTensor3 s;
+    real pr = 0;
+    bool y = false;
+    const real dep = solidCorrectParticle(P.mat[m], F.eos[m], A.W.s_half.get(i), A.S.ds.get(i), A.W.lam[i],
+                                          A.V.rho[i], hdt, dt, s, pr, &y);
+    A.S.s.set(i, s);
+    A.p[i] = pr;
+    A.S.eps_p[i] += dep;
+    A.S.yielded[i] = (y || A.W.yh[i]) ? 1 : 0;
+}
+
 // ------------------------------------------------------------------ host stages
 
 //! The CPU stages, with their per-step scratch (s_half and the multiplier live only between
@@ -317,6 +432,9 @@ public:
     const std::vector<real>& lambdaDot() const { return lam_; }
 
 private:
+    //! The view of p's fields and this object's scratch (sized by predict / forces).
+    SolidStageView stageView(Particles& p);
+
     SolidStageParams prm_;
     std::vector<real> sh_[6]; //!< s_half of the current step
     std::vector<real> lam_;   //!< lambda_dot of the last force pass

@@ -1,0 +1,124 @@
+// SPDX-License-Identifier: BSD-3-Clause
+//! \file solid_kernels.cuh
+//! \brief The elastoplastic solid's stages as CUDA kernels. Every kernel calls the stage body
+//! that the CPU loop calls (solidPredictBody, solidCorrectionBody, solidForceBody,
+//! solidCorrectBody in include/amalgam/solver/solid_stages.hpp); only the mapping of threads
+//! to particles is the GPU's. The neighbour passes run one thread per sorted slot
+//! (LoopMode::PerParticle) or over cell tasks (CellTasks; CellTasksQueued uses CellTasks here:
+//! the fused solid pair body is not queued). The direct device view makes the neighbour
+//! arguments of the bodies the particle arrays themselves (xs = V.x: slot k is sorted entry k).
+//! Included once per variant translation unit, which defines AMALGAM_SOLID_KERNELS_FACTORY and
+//! AMALGAM_SOLID_KERNELS_NAME.
+#pragma once
+
+#include "cuda_util.cuh"
+#include "loop_mappings.cuh"
+#include "solid_kernels.hpp"
+
+#include <amalgam/solver/solid_stages.hpp>
+
+#ifndef AMALGAM_SOLID_KERNELS_FACTORY
+#error "define AMALGAM_SOLID_KERNELS_FACTORY before including solid_kernels.cuh"
+#endif
+
+namespace amalgam::gpu::detail {
+namespace {
+
+constexpr int kSolidBlock = 128;
+
+// dt of the step: from the device (graph replay) or the argument
+__device__ __forceinline__ double stepDt(const double* dt_dev, double dt) { return dt_dev ? *dt_dev : dt; }
+
+__global__ void __launch_bounds__(kSolidBlock)
+    solidPredictKernel(const __grid_constant__ SolidStageParams P, const __grid_constant__ FluidParams F,
+                       const SolidStageView A, std::uint32_t n, const real* rho_half, const double* dt_dev,
+                       double dt) {
+    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i >= n) return;
+    // Simulation::step: hdt = real(0.5) * dt
+    solidPredictBody(P, F, A, rho_half, static_cast<real>(0.5 * stepDt(dt_dev, dt)), i);
+}
+
+__global__ void __launch_bounds__(kSolidBlock)
+    solidCorrectKernel(const __grid_constant__ SolidStageParams P, const __grid_constant__ FluidParams F,
+                       const SolidStageView A, std::uint32_t n, const double* dt_dev, double dt) {
+    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i >= n) return;
+    const double d = stepDt(dt_dev, dt);
+    solidCorrectBody(P, F, A, static_cast<real>(0.5 * d), static_cast<real>(d), i);
+}
+
+__global__ void __launch_bounds__(kSolidBlock)
+    solidCorrectionPerParticle(const __grid_constant__ SolidStageParams P, const __grid_constant__ FluidParams F,
+                               const SolidStageView A, const CellGridView g, std::uint32_t n) {
+    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i < n) (void)solidCorrectionBody(P, F, A, g, A.V.x, A.V.y, A.V.z, i);
+}
+
+__global__ void __launch_bounds__(kSolidBlock)
+    solidCorrectionTasks(const __grid_constant__ SolidStageParams P, const __grid_constant__ FluidParams F,
+                         const SolidStageView A, const CellGridView g, const TaskList T) {
+    forEachTask(T, [&](std::uint32_t i, std::uint32_t) { (void)solidCorrectionBody(P, F, A, g, A.V.x, A.V.y, A.V.z, i); });
+}
+
+__global__ void __launch_bounds__(kSolidBlock)
+    solidForcePerParticle(const __grid_constant__ SolidStageParams P, const __grid_constant__ FluidParams F,
+                          const SolidStageView A, const CellGridView g, std::uint32_t n, bool continuity) {
+    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    if (i < n) solidForceBody(P, F, A, g, A.V.x, A.V.y, A.V.z, continuity, i);
+}
+
+__global__ void __launch_bounds__(kSolidBlock)
+    solidForceTasks(const __grid_constant__ SolidStageParams P, const __grid_constant__ FluidParams F,
+                    const SolidStageView A, const CellGridView g, const TaskList T, bool continuity) {
+    forEachTask(T, [&](std::uint32_t i, std::uint32_t) { solidForceBody(P, F, A, g, A.V.x, A.V.y, A.V.z, continuity, i); });
+}
+
+// ---------------------------------------------------------------- launchers
+
+void launchSolidPredict(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A, std::uint32_t n,
+                        const real* rho_half, const double* dt_dev, double dt, cudaStream_t s) {
+    if (n == 0) return;
+    solidPredictKernel<<<gridFor(n, kSolidBlock), kSolidBlock, 0, s>>>(P, F, A, n, rho_half, dt_dev, dt);
+    AMALGAM_CUDA_LAUNCHED("solid predict");
+}
+
+void launchSolidCorrect(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A, std::uint32_t n,
+                        const double* dt_dev, double dt, cudaStream_t s) {
+    if (n == 0) return;
+    solidCorrectKernel<<<gridFor(n, kSolidBlock), kSolidBlock, 0, s>>>(P, F, A, n, dt_dev, dt);
+    AMALGAM_CUDA_LAUNCHED("solid correct");
+}
+
+void launchSolidCorrection(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
+                           const CellGridView& g, std::uint32_t n, LoopMode mode, const TaskList& T, cudaStream_t s) {
+    if (n == 0) return;
+    if (mode == LoopMode::PerParticle) {
+        solidCorrectionPerParticle<<<gridFor(n, kSolidBlock), kSolidBlock, 0, s>>>(P, F, A, g, n);
+    } else {
+        static const unsigned int blocks = persistentBlocks(solidCorrectionTasks, kSolidBlock);
+        solidCorrectionTasks<<<blocks, kSolidBlock, 0, s>>>(P, F, A, g, T);
+    }
+    AMALGAM_CUDA_LAUNCHED("solid correction");
+}
+
+void launchSolidForces(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A, const CellGridView& g,
+                       std::uint32_t n, bool continuity, LoopMode mode, const TaskList& T, cudaStream_t s) {
+    if (n == 0) return;
+    if (mode == LoopMode::PerParticle) {
+        solidForcePerParticle<<<gridFor(n, kSolidBlock), kSolidBlock, 0, s>>>(P, F, A, g, n, continuity);
+    } else {
+        static const unsigned int blocks = persistentBlocks(solidForceTasks, kSolidBlock);
+        solidForceTasks<<<blocks, kSolidBlock, 0, s>>>(P, F, A, g, T, continuity);
+    }
+    AMALGAM_CUDA_LAUNCHED("solid forces");
+}
+
+} // namespace
+
+SolidKernels AMALGAM_SOLID_KERNELS_FACTORY() {
+    return SolidKernels{&launchSolidPredict, &launchSolidCorrection, &launchSolidForces, &launchSolidCorrect,
+                        AMALGAM_SOLID_KERNELS_NAME};
+}
+
+} // namespace amalgam::gpu::detail
