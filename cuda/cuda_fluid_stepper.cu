@@ -54,6 +54,7 @@ namespace detail {
 namespace {
 
 constexpr int kBlock = 256;
+constexpr int kMaxHaloFields = 16;
 
 //! Device result of one check: lowest failing slot per kind (0xffffffff: none), maxima as the
 //! bit patterns of non-negative doubles (they order like unsigned integers), ids of the slots.
@@ -189,6 +190,8 @@ struct CheckView {
     Vec3 lower, upper;
     real max_density_deviation;
     int dim;
+    const std::uint32_t* home; //!< host slot of each device slot; null: every slot is owned
+    std::uint32_t n_owned;     //!< host slots >= n_owned are ghosts
 };
 
 __global__ void checkResetKernel(DeviceCheck* c, int count) {
@@ -210,7 +213,7 @@ __global__ void checkKernel(const __grid_constant__ FluidParams P, std::uint32_t
     const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
     unsigned int bad_nan = 0xffffffffu, bad_dom = 0xffffffffu, bad_rho = 0xffffffffu;
     double v2 = 0, a2 = 0;
-    if (i < n) {
+    if (i < n && (!C.home || C.home[i] < C.n_owned)) {
         const bool finite = finiteReal(C.x[i]) && finiteReal(C.y[i]) && finiteReal(C.z[i]) && finiteReal(C.vx[i]) &&
                             finiteReal(C.vy[i]) && finiteReal(C.vz[i]) && finiteReal(C.rho[i]) &&
                             finiteReal(C.ax[i]) && finiteReal(C.ay[i]) && finiteReal(C.az[i]) && finiteReal(C.p[i]);
@@ -257,6 +260,46 @@ __global__ void checkFinishKernel(DeviceCheck* c, int count, std::uint32_t n, co
     if (k >= count) return;
     for (int q = 0; q < 3; ++q)
         if (c[k].bad[q] < n) c[k].id[q] = id[c[k].bad[q]];
+}
+
+// ---------------------------------------------------------------- ghost halo
+
+//! The real fields of one refresh, in the order they are packed.
+struct HaloFields {
+    real* f[kMaxHaloFields];
+    int count;
+};
+
+// where[home[k]] = k: the device slot of every host slot, after a reorder.
+__global__ void whereKernel(std::uint32_t n, const std::uint32_t* home, std::uint32_t* where) {
+    const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k < n) where[home[k]] = k;
+}
+
+// Entry e of a block of `cnt` entries starting at entry `base`: field f at real index
+// base * F + f * cnt + (e - base) (field-major inside the block, as DomainComm packs).
+__device__ __forceinline__ std::size_t haloIndex(std::uint32_t e, std::uint32_t base, std::uint32_t cnt, int f,
+                                                 int nf) {
+    return std::size_t(base) * std::size_t(nf) + std::size_t(f) * cnt + (e - base);
+}
+
+__global__ void haloPackKernel(std::uint32_t ne, const std::uint32_t* slot, const std::uint32_t* base,
+                               const std::uint32_t* cnt, const std::uint32_t* where, const HaloFields F, real* buf) {
+    const std::uint32_t e = blockIdx.x * blockDim.x + threadIdx.x;
+    if (e >= ne) return;
+    const std::uint32_t k = where[slot[e]];
+    const std::uint32_t b = base[e], c = cnt[e];
+    for (int f = 0; f < F.count; ++f) buf[haloIndex(e, b, c, f, F.count)] = F.f[f][k];
+}
+
+__global__ void haloUnpackKernel(std::uint32_t ng, std::uint32_t n_owned, const std::uint32_t* base,
+                                 const std::uint32_t* cnt, const std::uint32_t* where, const HaloFields F,
+                                 const real* buf) {
+    const std::uint32_t g = blockIdx.x * blockDim.x + threadIdx.x;
+    if (g >= ng) return;
+    const std::uint32_t k = where[n_owned + g];
+    const std::uint32_t b = base[g], c = cnt[g];
+    for (int f = 0; f < F.count; ++f) F.f[f][k] = buf[haloIndex(g, b, c, f, F.count)];
 }
 
 // ---------------------------------------------------------------- diagnostics
@@ -307,7 +350,9 @@ using namespace detail;
 
 // ==================================================================== Impl
 
-enum Stage : int { kKeys, kSort, kRanges, kReorder, kDensity, kEos, kWalls, kForces, kKick, kFinal, kChecks, kCopies };
+enum Stage : int {
+    kKeys, kSort, kRanges, kReorder, kDensity, kEos, kWalls, kForces, kKick, kFinal, kChecks, kCopies, kHalo
+};
 
 // Particles::coreRealFields() order
 enum RealField : int { fX, fY, fZ, fVX, fVY, fVZ, fAX, fAY, fAZ, fRHO, fDRHO, fP, fM, fWVX, fWVY, fWVZ, kRealFields };
@@ -375,7 +420,23 @@ struct CudaFluidStepper::Impl {
     cudaGraphExec_t graph_exec{nullptr};
     bool graph_warm{false};
 
+    // ghosts (several ranks): slots [0, n) hold n_owned owned particles and n - n_owned ghosts
+    std::size_t n_owned{0};
+    std::vector<void*> ghost_allocations;
+    std::size_t ghost_bytes{0};
+    std::uint32_t* home{nullptr};  // cap: host slot of each device slot (reordered with the fields)
+    std::uint32_t* home_tmp{nullptr};
+    std::uint32_t* where{nullptr}; // cap: device slot of each host slot
+    std::uint32_t *send_slot{nullptr}, *send_base{nullptr}, *send_cnt{nullptr};
+    std::uint32_t *recv_base{nullptr}, *recv_cnt{nullptr};
+    std::size_t n_send{0};
+    real *d_send{nullptr}, *d_recv{nullptr};       // kMaxHaloFields reals per entry
+    real *h_send{nullptr}, *h_recv{nullptr};       // pinned
+    GhostExchange exchange;
+    bool halo{false}; // uploaded with a ghost plan: every step refreshes the ghosts
+
     Impl(const Config& c, const FluidParams& f, StepperOptions o) : cfg(c), fp(f), opt(o) {
+        if (opt.device >= 0) AMALGAM_CUDA_CHECK(cudaSetDevice(opt.device));
         nk = opt.fast_math ? neighborKernelsFast() : neighborKernelsPrecise();
         if (opt.use_graph) opt.time_stages = false;
         continuity = cfg.sph.density == DensityMethod::Continuity;
@@ -411,6 +472,7 @@ struct CudaFluidStepper::Impl {
     ~Impl() {
         if (graph_exec) cudaGraphExecDestroy(graph_exec);
         if (stream) cudaStreamSynchronize(stream);
+        freeGhostStorage();
         for (void* p : allocations) cudaFree(p);
         for (void* p : stage_buf)
             if (p) cudaFreeHost(p);
@@ -430,6 +492,27 @@ struct CudaFluidStepper::Impl {
         allocations.push_back(p);
         allocated += bytes;
         return static_cast<T*>(p);
+    }
+
+    template <class T>
+    T* ghostAlloc(std::size_t count) {
+        void* p = nullptr;
+        const std::size_t bytes = std::max<std::size_t>(count, 1) * sizeof(T);
+        AMALGAM_CUDA_CHECK(cudaMalloc(&p, bytes));
+        ghost_allocations.push_back(p);
+        ghost_bytes += bytes;
+        return static_cast<T*>(p);
+    }
+    void freeGhostStorage() {
+        for (void* p : ghost_allocations) cudaFree(p);
+        ghost_allocations.clear();
+        if (h_send) cudaFreeHost(h_send);
+        if (h_recv) cudaFreeHost(h_recv);
+        h_send = h_recv = nullptr;
+        ghost_bytes = 0;
+        home = home_tmp = where = send_slot = send_base = send_cnt = recv_base = recv_cnt = nullptr;
+        d_send = d_recv = nullptr;
+        n_send = 0;
     }
 
     void freeParticleStorage() {
@@ -501,7 +584,8 @@ struct CudaFluidStepper::Impl {
         CheckView c{rf[fX], rf[fY], rf[fZ], rf[fVX], rf[fVY], rf[fVZ], rf[fRHO], rf[fAX], rf[fAY], rf[fAZ], rf[fP],
                     static_cast<const std::int32_t*>(kind), static_cast<const std::int32_t*>(material),
                     static_cast<const std::int64_t*>(id), cfg.domain.lower, cfg.domain.upper,
-                    cfg.checks.max_density_deviation, cfg.domain.dim};
+                    cfg.checks.max_density_deviation, cfg.domain.dim, halo ? home : nullptr,
+                    static_cast<std::uint32_t>(n_owned)};
         return c;
     }
     TaskList taskList() const { return TaskList{tasks, task_offset + ncell}; }
@@ -537,7 +621,7 @@ struct CudaFluidStepper::Impl {
             AMALGAM_CUDA_CHECK(cudaEventElapsedTime(&ms, m.a, m.b));
             double* slot[] = {&times.keys,   &times.sort,   &times.ranges,     &times.reorder,
                               &times.density, &times.eos,   &times.walls,      &times.forces,
-                              &times.kick_drift, &times.final_kick, &times.checks, &times.copies};
+                              &times.kick_drift, &times.final_kick, &times.checks, &times.copies, &times.halo};
             *slot[m.stage] += ms;
         }
         marks.clear();
@@ -626,6 +710,11 @@ struct CudaFluidStepper::Impl {
             reorderVoid<std::int64_t>(id, tmp64, perm);
             reorderVoid<std::int32_t>(kind, tmp32, perm);
             reorderVoid<std::int32_t>(material, tmp32, perm);
+            if (halo) {
+                reorderField(home, home_tmp, perm);
+                whereKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), home, where);
+                AMALGAM_CUDA_LAUNCHED("where");
+            }
         }
         if (opt.loop != LoopMode::PerParticle) {
             Scope t(*this, kRanges);
@@ -716,6 +805,73 @@ struct CudaFluidStepper::Impl {
         checkFinish(2);
     }
 
+    HaloFields haloFields(unsigned groups) {
+        HaloFields F{};
+        const struct {
+            unsigned group;
+            int field;
+        } table[] = {{kGroupPosition, fX},      {kGroupPosition, fY},      {kGroupPosition, fZ},
+                     {kGroupVelocity, fVX},     {kGroupVelocity, fVY},     {kGroupVelocity, fVZ},
+                     {kGroupDensity, fRHO},     {kGroupPressure, fP},      {kGroupMass, fM},
+                     {kGroupWallVelocity, fWVX}, {kGroupWallVelocity, fWVY}, {kGroupWallVelocity, fWVZ}};
+        for (const auto& t : table)
+            if (groups & t.group) F.f[F.count++] = rf[t.field];
+        return F;
+    }
+
+    // One ghost refresh of `groups` (the real fields the next stage's neighbour sums read):
+    // pack on the device, through pinned host memory (or device memory with a CUDA-aware
+    // MPI) to the exchange, unpack into the ghost slots. Synchronises the stream.
+    void refreshGhosts(unsigned groups) {
+        if (!halo) return;
+        const HaloFields F = haloFields(groups);
+        const std::size_t nf = static_cast<std::size_t>(F.count);
+        const std::size_t ng = n - n_owned;
+        {
+            Scope t(*this, kHalo);
+            if (n_send > 0) {
+                haloPackKernel<<<gridFor(n_send, kBlock), kBlock, 0, stream>>>(
+                    static_cast<std::uint32_t>(n_send), send_slot, send_base, send_cnt, where, F, d_send);
+                AMALGAM_CUDA_LAUNCHED("halo pack");
+            }
+            if (!opt.device_mpi && n_send > 0)
+                AMALGAM_CUDA_CHECK(cudaMemcpyAsync(h_send, d_send, n_send * nf * sizeof(real), cudaMemcpyDeviceToHost,
+                                                   stream));
+        }
+        AMALGAM_CUDA_CHECK(cudaStreamSynchronize(stream));
+        if (opt.device_mpi) exchange(d_send, d_recv, nf * sizeof(real));
+        else exchange(h_send, h_recv, nf * sizeof(real));
+        Scope t(*this, kHalo);
+        if (!opt.device_mpi && ng > 0)
+            AMALGAM_CUDA_CHECK(cudaMemcpyAsync(d_recv, h_recv, ng * nf * sizeof(real), cudaMemcpyHostToDevice, stream));
+        if (ng > 0) {
+            haloUnpackKernel<<<gridFor(ng, kBlock), kBlock, 0, stream>>>(
+                static_cast<std::uint32_t>(ng), static_cast<std::uint32_t>(n_owned), recv_base, recv_cnt, where, F,
+                d_recv);
+            AMALGAM_CUDA_LAUNCHED("halo unpack");
+        }
+    }
+
+    // enqueueStep with ghost refreshes between the stages (host synchronisations; no graph).
+    void stepWithGhosts() {
+        AMALGAM_CUDA_CHECK(cudaMemcpyAsync(d_dt, h_dt, sizeof(double), cudaMemcpyHostToDevice, stream));
+        checkReset(2);
+        kickDrift(d_dt, 0);
+        checkInto(0);
+        refreshGhosts(kGroupPosition | kGroupVelocity | kGroupDensity);
+        rebuild(true);
+        if (!continuity) {
+            density();
+            refreshGhosts(kGroupDensity);
+        }
+        walls();
+        refreshGhosts(kGroupPressure | kGroupDensity | kGroupMass | kGroupWallVelocity);
+        forces();
+        finalKick(d_dt, 0);
+        checkInto(1);
+        checkFinish(2);
+    }
+
     void invalidateGraph() {
         if (graph_exec) {
             AMALGAM_CUDA_CHECK(cudaGraphExecDestroy(graph_exec));
@@ -796,15 +952,79 @@ std::vector<real>* realVector(Particles& p, int f) {
 } // namespace
 
 void CudaFluidStepper::upload(const Particles& p) {
-    Impl& s = *impl_;
     if (p.n_ghost > 0)
-        throw std::invalid_argument("CudaFluidStepper::upload: ghost particles are not supported yet (single rank)");
+        throw std::invalid_argument("CudaFluidStepper::upload: particles with ghosts need the ghost plan");
+    uploadSlots(p);
+}
+
+void CudaFluidStepper::upload(const Particles& p, const GhostPlan& plan, GhostExchange exchange) {
+    Impl& s = *impl_;
+    const std::size_t P = plan.send_begin.empty() ? 0 : plan.send_begin.size() - 1;
+    if (P == 0 || plan.recv_begin.size() != P + 1 || plan.recv_begin[P] != p.n_ghost || !exchange)
+        throw std::invalid_argument("CudaFluidStepper::upload: the ghost plan does not match the particles");
+    const std::size_t self = static_cast<std::size_t>(plan.self);
+    if (plan.send_begin[self + 1] != plan.send_begin[self])
+        throw std::invalid_argument("CudaFluidStepper::upload: periodic images (self ghosts) are not on the GPU yet");
+    uploadSlots(p);
+    AMALGAM_CUDA_CHECK(cudaStreamSynchronize(s.stream));
+    s.freeGhostStorage();
+    const std::size_t n = s.n, ne = plan.send_slot.size(), ng = p.n_ghost;
+    s.n_owned = p.n_owned;
+    s.n_send = ne;
+    s.exchange = std::move(exchange);
+    s.halo = true;
+    s.home = s.ghostAlloc<std::uint32_t>(s.cap);
+    s.home_tmp = s.ghostAlloc<std::uint32_t>(s.cap);
+    s.where = s.ghostAlloc<std::uint32_t>(s.cap);
+    s.send_slot = s.ghostAlloc<std::uint32_t>(ne);
+    s.send_base = s.ghostAlloc<std::uint32_t>(ne);
+    s.send_cnt = s.ghostAlloc<std::uint32_t>(ne);
+    s.recv_base = s.ghostAlloc<std::uint32_t>(ng);
+    s.recv_cnt = s.ghostAlloc<std::uint32_t>(ng);
+    s.d_send = s.ghostAlloc<real>(ne * kMaxHaloFields);
+    s.d_recv = s.ghostAlloc<real>(ng * kMaxHaloFields);
+    AMALGAM_CUDA_CHECK(cudaMallocHost(reinterpret_cast<void**>(&s.h_send), std::max<std::size_t>(ne, 1) * kMaxHaloFields * sizeof(real)));
+    AMALGAM_CUDA_CHECK(cudaMallocHost(reinterpret_cast<void**>(&s.h_recv), std::max<std::size_t>(ng, 1) * kMaxHaloFields * sizeof(real)));
+    // host tables: home = identity (device order = host order until the first rebuild)
+    std::vector<std::uint32_t> home(n), sbase(ne), scnt(ne), rbase(ng), rcnt(ng);
+    for (std::size_t k = 0; k < n; ++k) home[k] = static_cast<std::uint32_t>(k);
+    for (std::size_t r = 0; r < P; ++r) {
+        for (std::size_t e = plan.send_begin[r]; e < plan.send_begin[r + 1]; ++e) {
+            sbase[e] = static_cast<std::uint32_t>(plan.send_begin[r]);
+            scnt[e] = static_cast<std::uint32_t>(plan.send_begin[r + 1] - plan.send_begin[r]);
+        }
+        for (std::size_t g = plan.recv_begin[r]; g < plan.recv_begin[r + 1]; ++g) {
+            rbase[g] = static_cast<std::uint32_t>(plan.recv_begin[r]);
+            rcnt[g] = static_cast<std::uint32_t>(plan.recv_begin[r + 1] - plan.recv_begin[r]);
+        }
+    }
+    auto put = [&](std::uint32_t* dst, const std::vector<std::uint32_t>& v) {
+        if (!v.empty())
+            AMALGAM_CUDA_CHECK(cudaMemcpy(dst, v.data(), v.size() * sizeof(std::uint32_t), cudaMemcpyHostToDevice));
+    };
+    put(s.home, home);
+    put(s.where, home);
+    put(s.send_slot, plan.send_slot);
+    put(s.send_base, sbase);
+    put(s.send_cnt, scnt);
+    put(s.recv_base, rbase);
+    put(s.recv_cnt, rcnt);
+}
+
+void CudaFluidStepper::uploadSlots(const Particles& p) {
+    Impl& s = *impl_;
     if (p.solid_enabled)
         throw std::invalid_argument("CudaFluidStepper::upload: the solid module has no GPU stage yet");
-    const std::size_t n = p.n_owned;
+    if (s.halo) {
+        AMALGAM_CUDA_CHECK(cudaStreamSynchronize(s.stream));
+        s.freeGhostStorage();
+        s.halo = false;
+    }
+    const std::size_t n = p.n_owned + p.n_ghost;
     AMALGAM_CUDA_CHECK(cudaStreamSynchronize(s.stream));
     if (n > s.cap || s.cap == 0) s.allocate(std::max<std::size_t>(n, 1));
     s.n = n;
+    s.n_owned = n;
     std::int64_t max_id = 0;
     for (std::size_t i = 0; i < n; ++i) {
         if (p.id[i] < 0) throw std::invalid_argument("CudaFluidStepper::upload: negative particle id");
@@ -826,7 +1046,7 @@ void CudaFluidStepper::upload(const Particles& p) {
     Particles& q = const_cast<Particles&>(p); // realVector only reads through the pointers
     for (int f = 0; f < kRealFields; ++f) {
         const std::vector<real>& v = *realVector(q, f);
-        if (v.size() < n) throw std::invalid_argument("CudaFluidStepper::upload: a core field is shorter than n_owned");
+        if (v.size() < n) throw std::invalid_argument("CudaFluidStepper::upload: a core field is shorter than its slots");
         put(s.rf[f], v.data(), n * sizeof(real));
     }
     put(s.id, p.id.data(), n * sizeof(std::int64_t));
@@ -869,9 +1089,21 @@ void CudaFluidStepper::download(Particles& p) const {
             std::memcpy(items[k - 1].dst, s.stage_buf[b], items[k - 1].bytes);
         }
     }
+    if (s.halo) {
+        // keep the owned slots, in device order
+        std::vector<std::uint32_t> home(n);
+        AMALGAM_CUDA_CHECK(cudaMemcpy(home.data(), s.home, n * sizeof(std::uint32_t), cudaMemcpyDeviceToHost));
+        std::vector<std::size_t> keep;
+        keep.reserve(s.n_owned);
+        for (std::size_t k = 0; k < n; ++k)
+            if (home[k] < s.n_owned) keep.push_back(k);
+        p.permute(keep);
+        p.setOwned(keep.size());
+    }
 }
 
 std::size_t CudaFluidStepper::size() const { return impl_->n; }
+std::size_t CudaFluidStepper::ownedSize() const { return impl_->n_owned; }
 
 void CudaFluidStepper::rebuildNeighbors() { impl_->rebuild(false); }
 void CudaFluidStepper::computeDensitySummation() { impl_->density(); }
@@ -883,8 +1115,12 @@ void CudaFluidStepper::finalKick(double dt) { impl_->finalKick(nullptr, dt); }
 void CudaFluidStepper::evaluate() {
     Impl& s = *impl_;
     s.rebuild(false);
-    if (!s.continuity) s.density();
+    if (!s.continuity) {
+        s.density();
+        s.refreshGhosts(kGroupDensity);
+    }
     s.walls();
+    s.refreshGhosts(kGroupPressure | kGroupDensity | kGroupMass | kGroupWallVelocity);
     s.forces();
 }
 
@@ -904,7 +1140,9 @@ StepReport CudaFluidStepper::step(double dt) {
     Impl& s = *impl_;
     s.requireGrid("step");
     *s.h_dt = dt;
-    if (s.opt.use_graph && s.graph_warm) {
+    if (s.halo) {
+        s.stepWithGhosts();
+    } else if (s.opt.use_graph && s.graph_warm) {
         if (!s.graph_exec) s.captureGraph();
         AMALGAM_CUDA_CHECK(cudaGraphLaunch(s.graph_exec, s.stream));
     } else {
@@ -925,7 +1163,7 @@ void CudaFluidStepper::synchronize() const { impl_->sync(); }
 const StageTimes& CudaFluidStepper::stageTimes() const { return impl_->times; }
 void CudaFluidStepper::resetStageTimes() { impl_->times = StageTimes{}; }
 void CudaFluidStepper::setTimeStages(bool on) { impl_->opt.time_stages = on && !impl_->opt.use_graph; }
-std::size_t CudaFluidStepper::deviceBytes() const { return impl_->allocated; }
+std::size_t CudaFluidStepper::deviceBytes() const { return impl_->allocated + impl_->ghost_bytes; }
 const StepperOptions& CudaFluidStepper::options() const { return impl_->opt; }
 
 NeighborStats CudaFluidStepper::neighborStats() {

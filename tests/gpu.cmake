@@ -34,3 +34,22 @@ add_executable(amalgam_bench_gpu ${CMAKE_CURRENT_SOURCE_DIR}/gpu/bench_fluid.cpp
 target_link_libraries(amalgam_bench_gpu PRIVATE amalgam::core CUDA::cudart)
 target_compile_definitions(amalgam_bench_gpu PRIVATE AMALGAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_compile_options(amalgam_bench_gpu PRIVATE -Wall -Wextra)
+
+# Several ranks sharing the GPU(s): tests/gpu_mpi, run at each rank count of
+# AMALGAM_MPI_TEST_RANKS; ctest names gpu.mpi.np<N>, labels gpu, mpi and fluid.
+add_executable(amalgam_gpu_mpi_tests ${CMAKE_CURRENT_SOURCE_DIR}/gpu_mpi/test_gpu_ranks.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/mpi/main_mpi.cpp)
+target_link_libraries(amalgam_gpu_mpi_tests PRIVATE amalgam::core Catch2::Catch2 MPI::MPI_CXX)
+target_compile_definitions(amalgam_gpu_mpi_tests PRIVATE AMALGAM_MPI_TESTS_NEED_GPU
+  AMALGAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" AMALGAM_BINARY_DIR="${CMAKE_BINARY_DIR}")
+target_compile_options(amalgam_gpu_mpi_tests PRIVATE -Wall -Wextra)
+foreach(n ${AMALGAM_MPI_TEST_RANKS})
+  add_test(NAME gpu.mpi.np${n}
+    COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${n} --oversubscribe ${MPIEXEC_PREFLAGS}
+            $<TARGET_FILE:amalgam_gpu_mpi_tests> ${MPIEXEC_POSTFLAGS} "[mpi][gpu]" --durations yes
+    WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  set_tests_properties(gpu.mpi.np${n} PROPERTIES LABELS "gpu;mpi;fluid" PROCESSORS ${n} TIMEOUT 900
+    RESOURCE_LOCK gpu SKIP_RETURN_CODE 77)
+  set_property(TEST gpu.mpi.np${n} APPEND PROPERTY ENVIRONMENT
+    "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;HDF5_USE_FILE_LOCKING=FALSE")
+endforeach()

@@ -648,6 +648,59 @@ void DomainComm::finishRefresh(Particles& p) {
     I.reqs.clear();
 }
 
+GhostPlan DomainComm::ghostPlan() const {
+    const Impl& I = *impl_;
+    GhostPlan g;
+    const int P = I.size;
+    g.self = I.rank;
+    g.shifts = I.shifts;
+    g.send_begin.assign(static_cast<std::size_t>(P) + 1, 0);
+    g.recv_begin.assign(static_cast<std::size_t>(P) + 1, 0);
+    if (I.send_slot.size() != static_cast<std::size_t>(P)) return g; // no plan yet
+    for (int r = 0; r < P; ++r) {
+        const auto& sl = I.send_slot[static_cast<std::size_t>(r)];
+        const auto& sh = I.send_shift[static_cast<std::size_t>(r)];
+        g.send_slot.insert(g.send_slot.end(), sl.begin(), sl.end());
+        g.send_shift.insert(g.send_shift.end(), sh.begin(), sh.end());
+        g.send_begin[static_cast<std::size_t>(r) + 1] = g.send_slot.size();
+        g.recv_begin[static_cast<std::size_t>(r) + 1] =
+            g.recv_begin[static_cast<std::size_t>(r)] + static_cast<std::size_t>(I.recv_count[static_cast<std::size_t>(r)]);
+    }
+    return g;
+}
+
+void DomainComm::exchangeGhostBuffers(const void* send, void* recv, std::size_t bpe) {
+    Impl& I = *impl_;
+    Timer timer(&stats_.time, &stats_.time_refresh);
+    ++stats_.refreshes;
+    if (bpe == 0) return;
+    // offsets of each rank's block, in entries (the plan's order: ranks ascending)
+    const int P = I.size;
+    std::vector<std::size_t> sb(static_cast<std::size_t>(P) + 1, 0), rb(static_cast<std::size_t>(P) + 1, 0);
+    for (int r = 0; r < P; ++r) {
+        sb[static_cast<std::size_t>(r) + 1] = sb[static_cast<std::size_t>(r)] + I.send_slot[static_cast<std::size_t>(r)].size();
+        rb[static_cast<std::size_t>(r) + 1] = rb[static_cast<std::size_t>(r)] + static_cast<std::size_t>(I.recv_count[static_cast<std::size_t>(r)]);
+    }
+    std::vector<MPI_Request> reqs;
+    reqs.reserve(I.recv_ranks.size() + I.send_ranks.size());
+    for (int r : I.recv_ranks) {
+        const std::size_t bytes = static_cast<std::size_t>(I.recv_count[static_cast<std::size_t>(r)]) * bpe;
+        reqs.emplace_back();
+        MPI_Irecv(static_cast<char*>(recv) + rb[static_cast<std::size_t>(r)] * bpe, static_cast<int>(bytes), MPI_BYTE,
+                  r, 73, I.comm, &reqs.back());
+    }
+    for (int r : I.send_ranks) {
+        const std::size_t bytes = I.send_slot[static_cast<std::size_t>(r)].size() * bpe;
+        reqs.emplace_back();
+        MPI_Isend(const_cast<char*>(static_cast<const char*>(send)) + sb[static_cast<std::size_t>(r)] * bpe,
+                  static_cast<int>(bytes), MPI_BYTE, r, 73, I.comm, &reqs.back());
+        stats_.bytes_sent += static_cast<double>(bytes);
+        stats_.bytes_refresh += static_cast<double>(bytes);
+        stats_.messages += 1;
+    }
+    MPI_Waitall(static_cast<int>(reqs.size()), reqs.data(), MPI_STATUSES_IGNORE);
+}
+
 bool DomainComm::isInterior(const Vec3& x, real radius) const {
     const Box& b = myBox();
     for (int d = 0; d < opt_.dim; ++d) {

@@ -25,8 +25,11 @@ CudaFluidStepper::CudaFluidStepper(const Config&, const FluidParams&, StepperOpt
 }
 CudaFluidStepper::~CudaFluidStepper() = default;
 void CudaFluidStepper::upload(const Particles&) {}
+void CudaFluidStepper::upload(const Particles&, const GhostPlan&, GhostExchange) {}
+void CudaFluidStepper::uploadSlots(const Particles&) {}
 void CudaFluidStepper::download(Particles&) const {}
 std::size_t CudaFluidStepper::size() const { return 0; }
+std::size_t CudaFluidStepper::ownedSize() const { return 0; }
 void CudaFluidStepper::rebuildNeighbors() {}
 void CudaFluidStepper::computeDensitySummation() {}
 void CudaFluidStepper::computeWalls() {}

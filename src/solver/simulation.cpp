@@ -113,8 +113,9 @@ void Simulation::initialize() {
 
 std::string Simulation::useCuda() {
     std::string why;
-    if (!gpu::cudaDeviceAvailable(&why)) return "no CUDA device: " + why;
-    if (comm_.size() > 1) return "the CUDA backend runs one rank so far (this run has " + std::to_string(comm_.size()) + ")";
+    // collective: every rank needs a device, or all run on the CPU
+    const bool here = gpu::cudaDeviceAvailable(&why);
+    if (!comm_.allTrue(here)) return here ? "no CUDA device on another rank" : "no CUDA device: " + why;
     for (const auto& m : cfg_.materials)
         if (m.solid.enabled) return "solid materials run on the CPU so far (material '" + m.name + "')";
     for (bool per : cfg_.domain.periodic)
@@ -124,10 +125,43 @@ std::string Simulation::useCuda() {
 }
 
 void Simulation::startGpu() {
-    gpu_ = std::make_unique<gpu::CudaFluidStepper>(cfg_, fp_);
-    gpu_->upload(p_);
+    gpu::StepperOptions opt;
+    // ranks of a node share its GPUs round-robin (several ranks on one GPU work too)
+    opt.device = comm_.nodeRank();
+    opt.device_mpi = comm_.size() > 1 && Communicator::cudaAwareMpi();
+    gpu_ = std::make_unique<gpu::CudaFluidStepper>(cfg_, fp_, opt);
+    uploadToGpu();
     host_fresh_ = true;
-    if (comm_.isRoot()) std::printf("amalgam: running on %s\n", gpu::cudaDeviceDescription().c_str());
+    if (comm_.isRoot()) {
+        std::printf("amalgam: running on %s", gpu::cudaDeviceDescription().c_str());
+        if (comm_.size() > 1)
+            std::printf(", %d ranks, %d per node; ghost refresh through %s", comm_.size(), comm_.nodeSize(),
+                        opt.device_mpi ? "device buffers (CUDA-aware MPI)" : "pinned host buffers (MPI not CUDA-aware)");
+        std::printf("\n");
+    }
+}
+
+void Simulation::uploadToGpu() {
+    if (comm_.size() > 1) {
+        DomainComm* dom = dom_.get();
+        gpu_->upload(p_, dom_->ghostPlan(), [dom](const void* send, void* recv, std::size_t bpe) {
+            dom->exchangeGhostBuffers(send, recv, bpe);
+        });
+    } else {
+        gpu_->upload(p_);
+    }
+    gpu_disp_ = 0;
+    // the displacement bound of the next step starts from the uploaded state's maxima
+    const gpu::StepMaxima m = gpu_->maxima();
+    gpu_vmax_ = std::sqrt(comm_.max(m.vmax2));
+    gpu_amax_ = std::sqrt(comm_.max(m.amax2));
+}
+
+void Simulation::redistributeGpu() {
+    gpu_->download(p_);
+    redistributeWith(skin_);
+    uploadToGpu();
+    host_fresh_ = true;
 }
 
 void Simulation::syncFromGpu() {
@@ -141,6 +175,21 @@ void Simulation::syncFromGpu() {
 
 void Simulation::stepGpu() {
     const double dt = st_.dt;
+    const double step_t0 = now();
+    const double comm_t0 = dom_->stats().time + t_.reduce;
+    const double refresh_t0 = dom_->stats().time_refresh;
+    const double bytes0 = dom_->stats().bytes_sent, rbytes0 = dom_->stats().bytes_refresh;
+    if (comm_.size() > 1) {
+        // no particle moves farther than dt |v + dt/2 a| in a step: rebuild the halo before the
+        // sum of these bounds since the last rebuild exceeds half the skin
+        const double bound = dt * (gpu_vmax_ + 0.5 * dt * gpu_amax_);
+        if (gpu_disp_ + bound > 0.5 * double(skin_used_)) {
+            const double t0 = now();
+            redistributeGpu();
+            t_.domain += now() - t0;
+        }
+        gpu_disp_ += bound;
+    }
     const double t0 = now();
     const gpu::StepReport r = gpu_->step(dt);
     t_.forces += now() - t0;
@@ -148,8 +197,18 @@ void Simulation::stepGpu() {
     st_.time += dt;
     st_.step += 1;
     ++steps_this_run_;
-    particle_steps_ += static_cast<double>(gpu_->size());
+    {
+        const double r0 = now();
+        particle_steps_ += static_cast<double>(comm_.sum(static_cast<std::int64_t>(gpu_->ownedSize())));
+        t_.reduce += now() - r0;
+    }
     const gpu::CheckResult& bad = !r.after_drift.ok() ? r.after_drift : r.after_step;
+    // every rank learns whether any failed; the failing ranks say where
+    const bool all_ok = comm_.allTrue(bad.ok());
+    if (!all_ok && bad.ok()) {
+        host_fresh_ = true;
+        fail("");
+    }
     if (!bad.ok()) {
         // name the particle from the failing device state, then fall back to the last copy
         Particles now_p;
@@ -175,8 +234,18 @@ void Simulation::stepGpu() {
         fail(o.str());
     }
     std::string lim;
-    const double dt_new =
-        timeStepFromMaxima(cfg_, fp_, std::sqrt(r.maxima.vmax2), std::sqrt(r.maxima.amax2), lim);
+    {
+        const double r0 = now();
+        gpu_vmax_ = std::sqrt(comm_.max(r.maxima.vmax2));
+        gpu_amax_ = std::sqrt(comm_.max(r.maxima.amax2));
+        t_.reduce += now() - r0;
+    }
+    const double dt_new = timeStepFromMaxima(cfg_, fp_, gpu_vmax_, gpu_amax_, lim);
+    step_time_ += now() - step_t0;
+    step_comm_ += dom_->stats().time + t_.reduce - comm_t0;
+    step_refresh_ += dom_->stats().time_refresh - refresh_t0;
+    step_bytes_ += dom_->stats().bytes_sent - bytes0;
+    step_rbytes_ += dom_->stats().bytes_refresh - rbytes0;
     if (st_.dt_first <= 0) st_.dt_first = dt_new;
     if (dt_new < cfg_.checks.min_dt_ratio * st_.dt_first) {
         std::ostringstream o;
@@ -366,12 +435,21 @@ void Simulation::evaluate() {
 }
 
 void Simulation::refresh() {
+    if (gpu_) {
+        // the host copy (maybe changed by the caller) becomes the state: ghosts from it, then up
+        syncFromGpu();
+        redistributeWith(skin_);
+    }
     evaluate();
     check("refreshed state");
     std::string lim;
     st_.dt = computeTimeStep(lim);
     if (st_.step == 0) st_.dt_first = st_.dt;
     limiter_ = lim;
+    if (gpu_) {
+        uploadToGpu();
+        host_fresh_ = true;
+    }
 }
 
 double Simulation::computeTimeStep(std::string& limiter) const {

@@ -1,4 +1,5 @@
-// Catch2 runner for the MPI tests (MFEM's punit_test_main pattern): MPI is initialised before
+// Catch2 runner for the MPI tests (MFEM's punit_test_main pattern), also of the GPU MPI tests
+// (built with AMALGAM_MPI_TESTS_NEED_GPU): MPI is initialised before
 // the session, and only rank 0 writes Catch's report; the other ranks' Catch::cout/cerr/clog
 // go to a null stream. Every test reduces its conditions over the ranks before asserting
 // (MPI_REQUIRE in mpi_test_util.hpp), so a failure on one rank never leaves the others
@@ -10,6 +11,16 @@
 
 #include <iostream>
 #include <streambuf>
+
+#if defined(AMALGAM_MPI_TESTS_NEED_GPU)
+#include "mpi_test_util.hpp"
+
+#include <amalgam/gpu/cuda_fluid.hpp>
+
+#include <cstdio>
+#include <cstring>
+#include <string>
+#endif
 
 namespace {
 struct NullBuffer : std::streambuf {
@@ -29,6 +40,19 @@ std::ostream& clog() { return world_rank == 0 ? std::clog : null_stream; }
 int main(int argc, char** argv) {
     MPI_Init(&argc, &argv);
     MPI_Comm_rank(MPI_COMM_WORLD, &world_rank);
+#if defined(AMALGAM_MPI_TESTS_NEED_GPU)
+    // the GPU MPI tests (tests/gpu_mpi): without a usable CUDA device on every rank, all ranks
+    // say why and return 77, which ctest reports as skipped
+    bool listing = false;
+    for (int k = 1; k < argc; ++k)
+        if (std::strncmp(argv[k], "--list", 6) == 0) listing = true;
+    std::string why;
+    if (!listing && !amalgam::mpitest::allRanks(amalgam::gpu::cudaDeviceAvailable(&why))) {
+        if (world_rank == 0) std::printf("no CUDA device on every rank: skipping the GPU MPI tests (%s)\n", why.c_str());
+        MPI_Finalize();
+        return 77;
+    }
+#endif
     int result = Catch::Session().run(argc, argv);
     // every rank must agree on the exit code: a test that failed anywhere failed everywhere
     int worst = 0;

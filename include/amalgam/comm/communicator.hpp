@@ -41,6 +41,13 @@ public:
     //! True on every rank iff true on every rank (reduce a condition before acting on it).
     bool allTrue(bool v) const;
     void barrier() const;
+    //! This rank's index among the ranks of its node (shared-memory host), and their number:
+    //! ranks that share a node share its GPUs (device = nodeRank() % devices).
+    int nodeRank() const;
+    int nodeSize() const;
+    //! True when the MPI library reports at run time that it accepts CUDA device buffers
+    //! (Open MPI's MPIX_Query_cuda_support); false when it says no or cannot say.
+    static bool cudaAwareMpi();
     double wallTime() const;
 
     struct Impl;

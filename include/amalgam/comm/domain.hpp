@@ -56,6 +56,19 @@ struct DomainOptions {
     std::array<double, 4> kind_weight{1.0, 1.0, 1.0, 1.0};
 };
 
+//! The ghost plan in flat form, for a backend that packs ghost messages in its own memory (the
+//! GPU stepper): the send entries of every destination rank, ranks in increasing order (this
+//! rank's own periodic images at its own rank), and where each source's ghosts start.
+struct GhostPlan {
+    std::vector<std::uint32_t> send_slot;  //!< owned slot of each send entry
+    std::vector<std::uint8_t> send_shift;  //!< periodic shift index of each entry (0: none)
+    std::vector<Vec3> shifts;              //!< the periodic shifts; shifts[0] is zero
+    std::vector<std::size_t> send_begin;   //!< size P + 1: entries of rank r are [send_begin[r], send_begin[r+1])
+    std::vector<std::size_t> recv_begin;   //!< size P + 1: ghosts from rank r are ghost slots
+                                           //!< n_owned + [recv_begin[r], recv_begin[r+1])
+    int self{0};                           //!< this rank
+};
+
 //! Communication counters (this rank, since construction).
 struct DomainStats {
     double bytes_sent{0};       //!< bytes sent to other ranks (all stages)
@@ -115,6 +128,15 @@ public:
     //! not read ghosts: begin posts the sends and receives, finish waits and unpacks.
     void beginRefresh(Particles& p, unsigned groups, bool force = false);
     void finishRefresh(Particles& p);
+    //! The current ghost plan (after rebuildGhosts), flattened.
+    GhostPlan ghostPlan() const;
+    //! Ghost refresh from buffers packed elsewhere (the GPU): rank r's block of `send` starts
+    //! at byte send_begin[r] * bytes_per_entry and holds its entries' values, and the block
+    //! from rank r lands at byte recv_begin[r] * bytes_per_entry of `recv` (the layout inside
+    //! a block is the packer's). The self block (periodic images) is not touched: the caller
+    //! copies it. Collective over the plan's neighbours; counted in stats() as a refresh. With
+    //! a CUDA-aware MPI the buffers may be device memory.
+    void exchangeGhostBuffers(const void* send, void* recv, std::size_t bytes_per_entry);
     //! Records that the owned values of `groups` changed (the next refresh sends them).
     void markModified(unsigned groups) { stale_ |= groups; }
     unsigned staleGroups() const { return stale_; }

@@ -14,15 +14,29 @@
 //! CUB radix sort and moves every field, so device slot k is entry k of the CPU's (cell, id)
 //! index (CellList::index): every neighbour sum visits the same neighbours in the same order.
 //!
-//! Single rank for now: upload() refuses ghosts (n_ghost > 0) and the solid fields, and the
-//! constructor refuses periodic domains.
+//! Several ranks (each with its own stepper, sharing one GPU or not): upload(p, plan, exchange)
+//! takes the owned particles and their ghosts as DomainComm built them, with the flat ghost
+//! plan. Device slot k remembers its host slot (`home`); after every reorder a scatter gives
+//! each host slot its device slot (`where`), so a ghost refresh packs the plan's send entries
+//! on the device (field-major per destination block, the CPU's message layout), copies them
+//! through pinned host buffers (or hands device buffers to a CUDA-aware MPI,
+//! StepperOptions::device_mpi), calls `exchange` (DomainComm::exchangeGhostBuffers) and
+//! unpacks into the ghost slots. The step refreshes position, velocity and density after the
+//! drift, [density after a summation], and the wall stage's p, rho, m, v_noslip after the
+//! walls: the fields the CPU step's neighbour sums read. Every stage runs on ghosts too (their
+//! results are overwritten by the next refresh); the checks and maxima see owned slots only.
+//! Migration and ghost rebuilds stay on the host (download, DomainComm, upload), when the
+//! solver's displacement bound says the halo's skin is used up. The CUDA graph is off with
+//! ghosts. Periodic domains and the solid fields are refused.
 #pragma once
 
+#include <amalgam/comm/domain.hpp>
 #include <amalgam/deck/config.hpp>
 #include <amalgam/fluid/interact.hpp>
 #include <amalgam/particles/particles.hpp>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -64,10 +78,11 @@ struct StageTimes {
     double keys{0}, sort{0}, ranges{0}, reorder{0};
     double density{0}, eos{0}, walls{0}, forces{0};
     double kick_drift{0}, final_kick{0}, checks{0}, copies{0};
+    double halo{0}; //!< ghost pack/unpack kernels and their copies (not the MPI wait)
     long steps{0};
     double total() const {
         return keys + sort + ranges + reorder + density + eos + walls + forces + kick_drift + final_kick + checks +
-               copies;
+               copies + halo;
     }
 };
 
@@ -88,7 +103,15 @@ struct StepperOptions {
     bool use_graph{false};
     //! Record cudaEvents around every stage (StageTimes). Off in graph mode.
     bool time_stages{false};
+    //! The CUDA device to use (cudaSetDevice); -1: the current one.
+    int device{-1};
+    //! Ghost refreshes hand device buffers to the exchange (a CUDA-aware MPI) instead of
+    //! copying through pinned host buffers.
+    bool device_mpi{false};
 };
+
+//! Carries one ghost refresh between ranks: DomainComm::exchangeGhostBuffers.
+using GhostExchange = std::function<void(const void* send, void* recv, std::size_t bytes_per_entry)>;
 
 //! Neighbour statistics of the current grid (diagnostics for the benchmark floor).
 struct NeighborStats {
@@ -108,9 +131,15 @@ public:
     //! Copy all fields of owned particles to the device (through pinned buffers). The device
     //! order is the host order until the next rebuildNeighbors(). Throws if p.n_ghost > 0.
     void upload(const Particles& p);
-    //! Copy all fields back (device order); p gets n_owned = size(), n_ghost = 0.
+    //! Owned particles plus their ghosts (p.n_ghost > 0, as DomainComm::rebuildGhosts left
+    //! them), the plan of that rebuild and the exchange that carries a refresh. Collective in
+    //! effect: every rank's step() calls `exchange` at the same points.
+    void upload(const Particles& p, const GhostPlan& plan, GhostExchange exchange);
+    //! Copy all fields of the owned particles back (device order, ghosts left out); p gets
+    //! n_owned = ownedSize(), n_ghost = 0.
     void download(Particles& p) const;
-    std::size_t size() const;
+    std::size_t size() const;       //!< owned + ghost slots on the device
+    std::size_t ownedSize() const;  //!< owned particles
 
     // ---- stages of Simulation, same semantics, all on the device (asynchronous) ----
     void rebuildNeighbors();          //!< keys, radix sort by (cell, id), cell ranges, reorder
@@ -149,6 +178,7 @@ public:
     struct Impl;
 
 private:
+    void uploadSlots(const Particles& p);
     std::unique_ptr<Impl> impl_;
 };
 

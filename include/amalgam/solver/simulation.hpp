@@ -95,7 +95,8 @@ public:
 
     //! Run the steps on the GPU (CUDA backend). Call before initialize() / restart().
     //! Returns an empty string, or why the GPU path cannot run this deck here (no device, more
-    //! than one rank, solid materials, periodic domains: those run on the CPU so far).
+    //! rank without one, solid materials, periodic domains: those run on the CPU so far).
+    //! Collective. Several ranks may share one GPU.
     std::string useCuda();
     bool onGpu() const { return want_gpu_; }
 
@@ -119,7 +120,12 @@ public:
     //! One step; throws InstabilityError (after writing the last good state) on failure.
     void step();
 
-    Particles& particles() { return p_; }
+    //! The owned particles (and ghosts on the CPU path). On the GPU path this first copies the
+    //! device state to the host; changes made to it reach the device through refresh().
+    Particles& particles() {
+        syncFromGpu();
+        return p_;
+    }
     const RunState& state() const { return st_; }
     const Config& config() const { return cfg_; }
     const StepTimings& timings() const { return t_; }
@@ -182,8 +188,12 @@ private:
     bool want_gpu_{false};
     std::unique_ptr<gpu::CudaFluidStepper> gpu_; //!< device-resident state when on the GPU
     bool host_fresh_{true};                      //!< p_ holds the device state
+    double gpu_vmax_{0}, gpu_amax_{0};           //!< global fluid maxima after the last GPU step
+    double gpu_disp_{0};                         //!< bound on any displacement since the last halo rebuild
     void startGpu();                              //!< upload p_ and take over the steps
     void stepGpu();
+    void uploadToGpu();                           //!< p_ (with its ghosts and plan on several ranks) to the device
+    void redistributeGpu();                       //!< download, migrate + rebuild ghosts on the host, upload
     void syncFromGpu();                           //!< download into p_ (and keep it as the backup)
     std::vector<real> vhx_, vhy_, vhz_, rhoh_; //!< half-step velocity and density (scratch)
     std::vector<real> xref_, yref_, zref_;     //!< owned positions at the last ghost rebuild

@@ -1,0 +1,78 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// Several ranks on one GPU (the MPI + CUDA path on a one-GPU machine): the 2D dam break and
+// the coarse SPHERIC 3D dam break run with the CUDA backend on every rank of the world
+// communicator, against the same deck on rank 0 alone on the GPU. The ghost refresh packs on
+// the device and goes through pinned host buffers (or device buffers with a CUDA-aware MPI);
+// migrations and ghost rebuilds go through the host. Neighbour sums visit particles in
+// (cell, global id) order on any layout, so the result is bitwise the one-rank result.
+#include "../mpi/mpi_test_util.hpp"
+
+#include <amalgam/solver/simulation.hpp>
+
+#include <cstdio>
+
+using namespace amalgam;
+using namespace amalgam::mpitest;
+
+namespace {
+
+//! The deck on rank 0 alone, on the GPU; the snapshot on rank 0 (empty elsewhere).
+Snapshot gpuOnRootOnly(const Config& cfg, double t, long* steps) {
+    Communicator world;
+    auto solo = world.split(world.rank() == 0 ? 0 : 1);
+    Particles none;
+    if (world.rank() == 0) {
+        Simulation sim(cfg, *solo);
+        REQUIRE(sim.useCuda().empty());
+        sim.initialize();
+        sim.advance(t);
+        *steps = sim.state().step;
+        sleepingBarrier();
+        return gather(sim.particles());
+    }
+    sleepingBarrier();
+    return gather(none);
+}
+
+void compareRanks(const Config& cfg, double t, const char* name) {
+    long steps1 = 0;
+    const Snapshot ref = gpuOnRootOnly(cfg, t, &steps1);
+    Communicator world;
+    Simulation sim(cfg, world);
+    const std::string why = sim.useCuda();
+    MPI_REQUIRE(why.empty());
+    sim.initialize();
+    sim.advance(t);
+    const ParallelSummary ps = sim.parallelSummary();
+    const Snapshot got = gather(sim.particles());
+    bool ok = true;
+    if (world.rank() == 0) {
+        const Diff d = compare(ref, got);
+        std::printf("GPURANKS %s, %d ranks on the GPU vs 1: %zu particles, %ld steps (1 rank: %ld), %ld halo "
+                    "rebuilds, %.0f bytes/step/rank in refreshes, balance %.3f: %s\n",
+                    name, world.size(), got.size(), sim.state().step, steps1, ps.redistributions,
+                    ps.refresh_bytes_per_step, ps.balance, d.text().c_str());
+        INFO(d.text());
+        ok = d.same_ids && d.bitwise && sim.state().step == steps1 && got.size() == ref.size();
+        if (world.size() > 1) ok = ok && ps.redistributions > 1; // particles crossed subdomains
+    }
+    MPI_CHECK(rootSays(ok));
+}
+
+} // namespace
+
+TEST_CASE("GPU on several ranks: the 2D dam break is bitwise the one-rank GPU run", "[mpi][gpu][fluid]") {
+    const Config cfg = loadCase("01_dambreak_2d/dambreak_2d.yaml", "gpu_ranks_2d", {"sph.dx=0.02"});
+    compareRanks(cfg, 0.4, "2d dam break dx=0.02");
+}
+
+TEST_CASE("GPU on several ranks: the SPHERIC 3D dam break is bitwise the one-rank GPU run", "[mpi][gpu][fluid]") {
+    const Config cfg = loadCase("03_dambreak_3d_spheric/dambreak_3d.yaml", "gpu_ranks_3d", {"sph.dx=0.04"});
+    compareRanks(cfg, 0.25, "spheric dx=0.04");
+}
+
+TEST_CASE("GPU on several ranks with density summation matches one rank", "[mpi][gpu][fluid]") {
+    const Config cfg = loadCase("01_dambreak_2d/dambreak_2d.yaml", "gpu_ranks_2d_sum",
+                                {"sph.dx=0.02", "sph.density=summation"});
+    compareRanks(cfg, 0.2, "2d dam break, summation");
+}
