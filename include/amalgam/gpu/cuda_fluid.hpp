@@ -25,15 +25,30 @@
 //! its fields in the device storage (allocated only when the deck enables it, moved by the
 //! rebuild, uploaded and downloaded), its stage calls in enqueueStep() and evaluate().
 //!
-//! Single rank for now: upload() refuses ghosts (n_ghost > 0) and the constructor refuses
-//! periodic domains.
+//! Several ranks (each with its own stepper, sharing one GPU or not): upload(p, plan, exchange)
+//! takes the owned particles and their ghosts as DomainComm built them, with the flat ghost
+//! plan. Device slot k remembers its host slot (`home`); after every reorder a scatter gives
+//! each host slot its device slot (`where`), so a ghost refresh packs the plan's send entries
+//! on the device (field-major per destination block, the CPU's message layout), copies them
+//! through pinned host buffers (or hands device buffers to a CUDA-aware MPI,
+//! StepperOptions::device_mpi), calls `exchange` (DomainComm::exchangeGhostBuffers) and
+//! unpacks into the ghost slots. The step refreshes position, velocity and density after the
+//! drift, [density after a summation], and the wall stage's p, rho, m, v_noslip after the
+//! walls: the fields the CPU step's neighbour sums read. Every stage runs on ghosts too (their
+//! results are overwritten by the next refresh); the checks and maxima see owned slots only.
+//! Migration and ghost rebuilds stay on the host (download, DomainComm, upload), when the
+//! solver's displacement bound says the halo's skin is used up. The CUDA graph is off with
+//! ghosts. Periodic domains are refused, and so are solid decks with ghosts (the stress group
+//! has no device refresh yet: solids run on one rank).
 #pragma once
 
+#include <amalgam/comm/domain.hpp>
 #include <amalgam/deck/config.hpp>
 #include <amalgam/fluid/interact.hpp>
 #include <amalgam/particles/particles.hpp>
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -77,11 +92,12 @@ struct StageTimes {
     double keys{0}, sort{0}, ranges{0}, reorder{0};
     double density{0}, eos{0}, walls{0}, forces{0}; //!< forces: the fused solid pass on solid decks
     double kick_drift{0}, final_kick{0}, checks{0}, copies{0};
+    double halo{0}; //!< ghost pack/unpack kernels and their copies (not the MPI wait)
     double solid_predict{0}, solid_correction{0}, solid_correct{0}; //!< solid stages 1, 2a, 3
     long steps{0};
     double total() const {
         return keys + sort + ranges + reorder + density + eos + walls + forces + kick_drift + final_kick + checks +
-               copies + solid_predict + solid_correction + solid_correct;
+               copies + halo + solid_predict + solid_correction + solid_correct;
     }
 };
 
@@ -105,7 +121,15 @@ struct StepperOptions {
     bool use_graph{false};
     //! Record cudaEvents around every stage (StageTimes). Off in graph mode.
     bool time_stages{false};
+    //! The CUDA device to use (cudaSetDevice); -1: the current one.
+    int device{-1};
+    //! Ghost refreshes hand device buffers to the exchange (a CUDA-aware MPI) instead of
+    //! copying through pinned host buffers.
+    bool device_mpi{false};
 };
+
+//! Carries one ghost refresh between ranks: DomainComm::exchangeGhostBuffers.
+using GhostExchange = std::function<void(const void* send, void* recv, std::size_t bytes_per_entry)>;
 
 //! Neighbour statistics of the current grid (diagnostics for the benchmark floor).
 struct NeighborStats {
@@ -127,10 +151,15 @@ public:
     //! rebuildNeighbors(). Throws if p.n_ghost > 0, or if p.solid_enabled differs from
     //! hasSolids().
     void upload(const Particles& p);
-    //! Copy all fields back (device order); p gets n_owned = size(), n_ghost = 0, and
-    //! solid_enabled = hasSolids() with the solid fields.
+    //! Owned particles plus their ghosts (p.n_ghost > 0, as DomainComm::rebuildGhosts left
+    //! them), the plan of that rebuild and the exchange that carries a refresh. Collective in
+    //! effect: every rank's step() calls `exchange` at the same points.
+    void upload(const Particles& p, const GhostPlan& plan, GhostExchange exchange);
+    //! Copy all fields of the owned particles back (device order, ghosts left out); p gets
+    //! n_owned = ownedSize(), n_ghost = 0, and solid_enabled = hasSolids() with the solid fields.
     void download(Particles& p) const;
-    std::size_t size() const;
+    std::size_t size() const;       //!< owned + ghost slots on the device
+    std::size_t ownedSize() const;  //!< owned particles
     //! A material of the deck is a solid: the solid fields and stages are on.
     bool hasSolids() const;
 
@@ -188,6 +217,7 @@ public:
     struct Impl;
 
 private:
+    void uploadSlots(const Particles& p);
     std::unique_ptr<Impl> impl_;
 };
 

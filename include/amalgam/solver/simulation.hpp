@@ -95,8 +95,9 @@ public:
 
     //! Run the steps on the GPU (CUDA backend). Call before initialize() / restart().
     //! Returns an empty string, or why the GPU path cannot run this deck here (no device, more
-    //! than one rank, periodic domains: those run on the CPU so far). Fluids, walls and the
-    //! elastoplastic solid (kinds solid and fixed solid) all run on the GPU.
+    //! rank without one, periodic domains: those run on the CPU so far; a deck with solid
+    //! materials runs on the GPU on one rank). Collective. Several ranks may share one GPU.
+    //! Fluids, walls and the elastoplastic solid (kinds solid and fixed solid) run on the GPU.
     std::string useCuda();
     bool onGpu() const { return want_gpu_; }
 
@@ -120,7 +121,12 @@ public:
     //! One step; throws InstabilityError (after writing the last good state) on failure.
     void step();
 
-    Particles& particles() { return p_; }
+    //! The owned particles (and ghosts on the CPU path). On the GPU path this first copies the
+    //! device state to the host; changes made to it reach the device through refresh().
+    Particles& particles() {
+        syncFromGpu();
+        return p_;
+    }
     const RunState& state() const { return st_; }
     const Config& config() const { return cfg_; }
     const StepTimings& timings() const { return t_; }
@@ -183,8 +189,12 @@ private:
     bool want_gpu_{false};
     std::unique_ptr<gpu::CudaFluidStepper> gpu_; //!< device-resident state when on the GPU
     bool host_fresh_{true};                      //!< p_ holds the device state
+    double gpu_vmax_{0}, gpu_amax_{0};           //!< global fluid maxima after the last GPU step
+    double gpu_disp_{0};                         //!< bound on any displacement since the last halo rebuild
     void startGpu();                              //!< upload p_ and take over the steps
     void stepGpu();
+    void uploadToGpu();                           //!< p_ (with its ghosts and plan on several ranks) to the device
+    void redistributeGpu();                       //!< download, migrate + rebuild ghosts on the host, upload
     void syncFromGpu();                           //!< download into p_ (and keep it as the backup)
     std::vector<real> vhx_, vhy_, vhz_, rhoh_; //!< half-step velocity and density (scratch)
     std::vector<real> xref_, yref_, zref_;     //!< owned positions at the last ghost rebuild
