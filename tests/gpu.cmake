@@ -1,8 +1,10 @@
 # GPU tests (only when the CUDA backend is built): one Catch2 binary from tests/gpu/test_*.cpp
 # comparing every GPU stage and whole steps with the CPU Simulation. Without a CUDA device the
 # binary prints "no CUDA device: skipping" and returns 77, which ctest shows as skipped.
-# Also: the GPU benchmark program (tests/gpu/bench_fluid.cpp, run by scripts/bench-gpu) and a
-# compute-sanitizer memcheck run of the short test case.
+# Areas: fluid (test_gpu_fluid.cpp, test_gpu_validation.cpp), solid (test_gpu_solid.cpp).
+# Also: the GPU benchmark programs (tests/gpu/bench_fluid.cpp, run by scripts/bench-gpu;
+# tests/gpu/bench_solid.cpp, run by scripts/bench-gpu-solid) and a compute-sanitizer memcheck
+# run of the short test cases ("[memcheck]": fluid and solid).
 if(NOT AMALGAM_ENABLE_CUDA)
   return()
 endif()
@@ -14,8 +16,8 @@ target_compile_definitions(amalgam_gpu_tests PRIVATE
   AMALGAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" AMALGAM_BINARY_DIR="${CMAKE_BINARY_DIR}")
 target_compile_options(amalgam_gpu_tests PRIVATE -Wall -Wextra)
 
-amalgam_register_areas(amalgam_gpu_tests gpu fluid)
-set_tests_properties(gpu.fluid gpu.untagged PROPERTIES RESOURCE_LOCK gpu SKIP_RETURN_CODE 77)
+amalgam_register_areas(amalgam_gpu_tests gpu fluid solid)
+set_tests_properties(gpu.fluid gpu.solid gpu.untagged PROPERTIES RESOURCE_LOCK gpu SKIP_RETURN_CODE 77)
 
 find_program(AMALGAM_COMPUTE_SANITIZER compute-sanitizer HINTS ${CUDAToolkit_BIN_DIR} DOC "CUDA compute-sanitizer")
 if(AMALGAM_COMPUTE_SANITIZER)
@@ -27,13 +29,20 @@ else()
   add_test(NAME gpu.fluid_memcheck
     COMMAND sh -c "echo 'compute-sanitizer was not found when CMake configured: skipping'; exit 77")
 endif()
-set_tests_properties(gpu.fluid_memcheck PROPERTIES LABELS "gpu;fluid" RESOURCE_LOCK gpu
+set_tests_properties(gpu.fluid_memcheck PROPERTIES LABELS "gpu;fluid;solid" RESOURCE_LOCK gpu
   SKIP_RETURN_CODE 77 TIMEOUT 1800)
 
 add_executable(amalgam_bench_gpu ${CMAKE_CURRENT_SOURCE_DIR}/gpu/bench_fluid.cpp)
 target_link_libraries(amalgam_bench_gpu PRIVATE amalgam::core CUDA::cudart)
 target_compile_definitions(amalgam_bench_gpu PRIVATE AMALGAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_compile_options(amalgam_bench_gpu PRIVATE -Wall -Wextra)
+
+# The solid scenes of the paper's Table 2 (jelly drop, sand columns a = 0.9 / 2.0, each also
+# at 10x the particles) on the GPU or, for comparison, on the CPU path (--device cpu).
+add_executable(amalgam_bench_solid ${CMAKE_CURRENT_SOURCE_DIR}/gpu/bench_solid.cpp)
+target_link_libraries(amalgam_bench_solid PRIVATE amalgam::core)
+target_compile_definitions(amalgam_bench_solid PRIVATE AMALGAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_compile_options(amalgam_bench_solid PRIVATE -Wall -Wextra)
 
 # Several ranks sharing the GPU(s): tests/gpu_mpi, run at each rank count of
 # AMALGAM_MPI_TEST_RANKS; ctest names gpu.mpi.np<N>, labels gpu, mpi and fluid.

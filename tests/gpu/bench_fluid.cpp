@@ -11,6 +11,7 @@
 //
 // Variant names: plain | tasks | queued (loop mode), with "-fast" for the fast-math kernels and
 // "-graph" for CUDA-graph replay.
+#include "gpu_util.hpp"
 #include "spheric_deck.hpp"
 
 #include <amalgam/comm/communicator.hpp>
@@ -34,38 +35,9 @@
 
 using namespace amalgam;
 using namespace amalgam::gpu;
+using namespace amalgam::gputest;
 
 namespace {
-
-double now() {
-    using namespace std::chrono;
-    return duration<double>(steady_clock::now().time_since_epoch()).count();
-}
-
-std::vector<std::string> split(const std::string& s) {
-    std::vector<std::string> out;
-    std::stringstream ss(s);
-    std::string item;
-    while (std::getline(ss, item, ','))
-        if (!item.empty()) out.push_back(item);
-    return out;
-}
-
-struct Variant {
-    std::string name;
-    StepperOptions opt;
-};
-
-Variant parseVariant(const std::string& name) {
-    Variant v;
-    v.name = name;
-    if (name.rfind("plain", 0) == 0) v.opt.loop = LoopMode::PerParticle;
-    else if (name.rfind("tasks", 0) == 0) v.opt.loop = LoopMode::CellTasks;
-    else v.opt.loop = LoopMode::CellTasksQueued;
-    v.opt.fast_math = name.find("-fast") != std::string::npos;
-    v.opt.use_graph = name.find("-graph") != std::string::npos;
-    return v;
-}
 
 // Floating-point operations counted from the source (include/amalgam/fluid/interact.hpp,
 // sph/kernel.hpp, neighbor/cell_grid.hpp) for the dam-break configuration (alpha > 0,
@@ -102,28 +74,14 @@ Result runCase(const Config& cfg, const FluidParams& fp, const Particles& scene,
         g.evaluate();
         std::string lim;
         double dt = g.computeTimeStep(lim);
-        for (int s = 0; s < warmup; ++s) {
-            const StepReport rep = g.step(dt);
-            if (!rep.ok()) {
-                std::fprintf(stderr, "bench: check failed in warm-up step %d\n", s);
-                std::exit(1);
-            }
-            dt = timeStepFromMaxima(cfg, fp, std::sqrt(rep.maxima.vmax2), std::sqrt(rep.maxima.amax2), lim);
-        }
+        dt = stepOrExit(g, cfg, fp, warmup, dt, "warm-up");
         std::size_t free1 = 0;
         cudaMemGetInfo(&free1, &total);
         r.bytes_meminfo = double(free0 - free1) / double(r.n);
         r.bytes_own = double(g.deviceBytes()) / double(r.n);
         // timed steps (one synchronisation per step, as a run has)
         const double t0 = now();
-        for (int s = 0; s < steps; ++s) {
-            const StepReport rep = g.step(dt);
-            if (!rep.ok()) {
-                std::fprintf(stderr, "bench: check failed in step %d\n", s);
-                std::exit(1);
-            }
-            dt = timeStepFromMaxima(cfg, fp, std::sqrt(rep.maxima.vmax2), std::sqrt(rep.maxima.amax2), lim);
-        }
+        dt = stepOrExit(g, cfg, fp, steps, dt, "timed");
         const double t1 = now();
         r.ms_step = 1e3 * (t1 - t0) / steps;
         r.rate = double(r.n) / ((t1 - t0) / steps);
@@ -167,15 +125,10 @@ int main(int argc, char** argv) {
     std::vector<std::string> variants = {"queued-fast", "queued", "tasks", "plain"};
     int steps = 40, warmup = 5, layers = 4;
     bool small = true, ceilings = true;
-    for (int k = 1; k < argc; ++k) {
-        const std::string a = argv[k];
-        auto next = [&]() -> std::string {
-            if (k + 1 >= argc) {
-                std::fprintf(stderr, "bench: %s needs a value\n", a.c_str());
-                std::exit(2);
-            }
-            return argv[++k];
-        };
+    Args args{argc, argv};
+    std::string a;
+    while (args.next(a)) {
+        auto next = [&]() { return args.value(a); };
         if (a == "--dx") {
             dxs.clear();
             for (auto& s : split(next())) dxs.push_back(std::atof(s.c_str()));

@@ -4,17 +4,24 @@
 //! compared particle by particle after matching global ids.
 #pragma once
 
+#include <catch2/catch.hpp>
+
 #include <amalgam/comm/communicator.hpp>
 #include <amalgam/deck/deck.hpp>
 #include <amalgam/gpu/cuda_fluid.hpp>
+#include <amalgam/gpu/time_step.hpp>
 #include <amalgam/particles/particles.hpp>
+#include <amalgam/solver/simulation.hpp>
 
+#include "gpu_util.hpp"
 #include "spheric_deck.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <initializer_list>
+#include <memory>
 #include <numeric>
 #include <random>
 #include <string>
@@ -72,6 +79,14 @@ inline void perturbFluid(Particles& p, real dx, real dpos, real dvel, unsigned s
     }
 }
 
+//! Owned slots of p holding particles of kind k, in slot order.
+inline std::vector<std::size_t> slotsOfKind(const Particles& p, std::int32_t k) {
+    std::vector<std::size_t> s;
+    for (std::size_t i = 0; i < p.n_owned; ++i)
+        if (p.kind[i] == k) s.push_back(i);
+    return s;
+}
+
 //! Slots of p in increasing id order.
 inline std::vector<std::size_t> byId(const Particles& p) {
     std::vector<std::size_t> o(p.n_owned);
@@ -80,21 +95,33 @@ inline std::vector<std::size_t> byId(const Particles& p) {
     return o;
 }
 
-enum class Only { All, Fluid, Boundary };
+enum class Only { All, Fluid, Boundary, Solid };
+
+//! Whether a particle of kind k is compared (Solid: kinds solid and fixed solid).
+inline bool selected(Only only, std::int32_t k) {
+    switch (only) {
+    case Only::All: return true;
+    case Only::Fluid: return k == kFluid;
+    case Only::Boundary: return k == kBoundary;
+    case Only::Solid: return k == kSolid || k == kFixedSolid;
+    }
+    return false;
+}
 
 struct Diff {
     std::string what;
-    double max_abs{0}; //!< max_i |gpu_i - cpu_i| (Euclidean for vectors)
+    double max_abs{0}; //!< max_i |gpu_i - cpu_i| (Euclidean over the components)
     double ref{0};     //!< max_i |cpu_i|
     std::size_t count{0};
     double rel() const { return ref > 0 ? max_abs / ref : max_abs; }
 };
 
-//! Max-norm relative difference of a scalar or 3-vector field (components c0..c2; c1, c2 may be
-//! null), over the particles selected by `only`, matched by id.
-inline Diff diffField(const std::string& what, const Particles& g, const Particles& c,
-                      std::vector<real> Particles::*c0, std::vector<real> Particles::*c1,
-                      std::vector<real> Particles::*c2, Only only) {
+using RealField = std::vector<real> Particles::*;
+
+//! Max-norm relative difference of a field of any number of components (a scalar, a 3-vector,
+//! a Tensor6), over the particles selected by `only`, matched by id.
+inline Diff diffFields(const std::string& what, const Particles& g, const Particles& c,
+                       std::initializer_list<RealField> comps, Only only) {
     Diff d;
     d.what = what;
     const auto gi = byId(g), ci = byId(c);
@@ -105,11 +132,9 @@ inline Diff diffField(const std::string& what, const Particles& g, const Particl
             d.max_abs = HUGE_VAL;
             return d;
         }
-        if (only == Only::Fluid && c.kind[b] != kFluid) continue;
-        if (only == Only::Boundary && c.kind[b] != kBoundary) continue;
+        if (!selected(only, c.kind[b])) continue;
         double e2 = 0, r2 = 0;
-        for (auto f : {c0, c1, c2}) {
-            if (!f) continue;
+        for (RealField f : comps) {
             const double gv = (g.*f)[a], cv = (c.*f)[b];
             e2 += (gv - cv) * (gv - cv);
             r2 += cv * cv;
@@ -123,13 +148,39 @@ inline Diff diffField(const std::string& what, const Particles& g, const Particl
     return d;
 }
 
-inline Diff diffScalar(const std::string& what, const Particles& g, const Particles& c, std::vector<real> Particles::*f,
+inline Diff diffScalar(const std::string& what, const Particles& g, const Particles& c, RealField f,
                        Only only = Only::All) {
-    return diffField(what, g, c, f, nullptr, nullptr, only);
+    return diffFields(what, g, c, {f}, only);
 }
-inline Diff diffVector(const std::string& what, const Particles& g, const Particles& c, std::vector<real> Particles::*fx,
-                       std::vector<real> Particles::*fy, std::vector<real> Particles::*fz, Only only = Only::All) {
-    return diffField(what, g, c, fx, fy, fz, only);
+inline Diff diffVector(const std::string& what, const Particles& g, const Particles& c, RealField fx, RealField fy,
+                       RealField fz, Only only = Only::All) {
+    return diffFields(what, g, c, {fx, fy, fz}, only);
+}
+
+//! Particles (matched by id, selected by `only`) whose int field differs; `set` counts the
+//! CPU's nonzero values among them.
+struct IntDiff {
+    std::size_t count{0}, mismatches{0}, set{0};
+};
+inline IntDiff diffInt(const Particles& g, const Particles& c, std::vector<std::int32_t> Particles::*f, Only only) {
+    IntDiff d;
+    const auto gi = byId(g), ci = byId(c);
+    if (gi.size() != ci.size()) {
+        d.mismatches = std::max(gi.size(), ci.size());
+        return d;
+    }
+    for (std::size_t k = 0; k < gi.size(); ++k) {
+        const std::size_t a = gi[k], b = ci[k];
+        if (g.id[a] != c.id[b]) {
+            ++d.mismatches;
+            continue;
+        }
+        if (!selected(only, c.kind[b])) continue;
+        ++d.count;
+        if ((g.*f)[a] != (c.*f)[b]) ++d.mismatches;
+        if ((c.*f)[b] != 0) ++d.set;
+    }
+    return d;
 }
 
 //! One line per comparison, grep-able ("GPUCMP").
@@ -137,6 +188,58 @@ inline void report(const std::string& context, const Diff& d, double tol) {
     std::printf("GPUCMP %-44s %-10s n=%-7zu max|d|=%.3e max|ref|=%.3e rel=%.3e tol=%.0e %s\n", context.c_str(),
                 d.what.c_str(), d.count, d.max_abs, d.ref, d.rel(), tol, d.rel() <= tol ? "ok" : "EXCEEDS");
     std::fflush(stdout);
+}
+
+//! Reports the difference and checks it against the tolerance (and that something was compared).
+inline void checkDiff(const std::string& ctx, const Diff& d, double tol) {
+    report(ctx, d, tol);
+    INFO(ctx << " " << d.what << ": rel " << d.rel() << " (max|d| " << d.max_abs << ", max|ref| " << d.ref << ")");
+    CHECK(d.count > 0);
+    CHECK(d.rel() <= tol);
+}
+
+//! `steps` device steps: the first with `dt` (<= 0: the device's computeTimeStep), each next one
+//! with the dt of the previous step's maxima, as Simulation does; REQUIREs every step's checks
+//! (stepOrExit without the exit). Returns the dt of the next step.
+inline double stepDevice(gpu::CudaFluidStepper& g, const Config& cfg, const FluidParams& fp, int steps,
+                         double dt = 0) {
+    std::string lim;
+    if (dt <= 0) dt = g.computeTimeStep(lim);
+    for (int s = 0; s < steps; ++s) {
+        const gpu::StepReport r = g.step(dt);
+        INFO("device step " << s + 1 << " of " << steps);
+        REQUIRE(r.ok());
+        dt = timeStepFromMaxima(cfg, fp, std::sqrt(r.maxima.vmax2), std::sqrt(r.maxima.amax2), lim);
+    }
+    return dt;
+}
+
+//! Shuffles the owned slots of the simulation's particles (so a sort has work to do) and returns
+//! a copy of them in the CPU's (cell, id) index order: what the device holds after a rebuild.
+inline Particles shuffleAndIndex(Simulation& sim, unsigned seed) {
+    Particles& p = sim.particles();
+    std::vector<std::size_t> perm(p.n_owned);
+    std::iota(perm.begin(), perm.end(), std::size_t(0));
+    std::shuffle(perm.begin(), perm.end(), std::mt19937(seed));
+    p.permute(perm);
+    // the CPU index: sorted entry e is particle slot slots[e]
+    sim.rebuildNeighbors();
+    const std::vector<std::uint32_t> slots = sim.cells().sortedSlots();
+    REQUIRE(slots.size() == p.n_owned);
+    Particles cpu = p;
+    cpu.permute(std::vector<std::size_t>(slots.begin(), slots.end()));
+    return cpu;
+}
+
+//! `p` uploaded to a new stepper with these options, rebuilt (sorted) and downloaded.
+inline Particles rebuiltOnDevice(const Config& cfg, const FluidParams& fp, const Particles& p,
+                                 gpu::StepperOptions opt) {
+    gpu::CudaFluidStepper g(cfg, fp, opt);
+    g.upload(p);
+    g.rebuildNeighbors();
+    Particles out;
+    g.download(out);
+    return out;
 }
 
 inline const char* modeName(gpu::LoopMode m) {

@@ -46,13 +46,6 @@ std::unique_ptr<Simulation> makeSim(const Config& cfg) {
 
 bool sameBits(const void* a, const void* b, std::size_t bytes) { return std::memcmp(a, b, bytes) == 0; }
 
-void checkDiff(const std::string& ctx, const Diff& d, double tol) {
-    report(ctx, d, tol);
-    INFO(ctx << " " << d.what << ": rel " << d.rel() << " (max|d| " << d.max_abs << ", max|ref| " << d.ref << ")");
-    CHECK(d.count > 0);
-    CHECK(d.rel() <= tol);
-}
-
 // Compare everything a whole step produces.
 void compareState(const std::string& ctx, const Particles& g, const Particles& c, double tol, real dx) {
     const Diff dxp = diffVector("x", g, c, &Particles::x, &Particles::y, &Particles::z);
@@ -73,25 +66,11 @@ TEST_CASE("GPU neighbour rebuild gives the CPU (cell, id) order and moves every 
         Particles& p = sim->particles();
         REQUIRE(p.n_ghost == 0);
         perturbFluid(p, k.cfg.sph.dx, real(0.4), real(0.1), 7);
-        // shuffle the slots so the sort has work to do
-        std::vector<std::size_t> perm(p.n_owned);
-        std::iota(perm.begin(), perm.end(), std::size_t(0));
-        std::shuffle(perm.begin(), perm.end(), std::mt19937(11));
-        p.permute(perm);
-        // the CPU index: sorted entry e is particle slot slots[e], in (cell, id) order
-        sim->rebuildNeighbors();
-        const std::vector<std::uint32_t> slots = sim->cells().sortedSlots();
-        REQUIRE(slots.size() == p.n_owned);
-        Particles cpu = p;
-        cpu.permute(std::vector<std::size_t>(slots.begin(), slots.end()));
+        Particles cpu = shuffleAndIndex(*sim, 11);
         for (LoopMode mode : kModes) {
             StepperOptions opt;
             opt.loop = mode;
-            CudaFluidStepper g(k.cfg, sim->fluidParams(), opt);
-            g.upload(p);
-            g.rebuildNeighbors();
-            Particles gp;
-            g.download(gp);
+            Particles gp = rebuiltOnDevice(k.cfg, sim->fluidParams(), p, opt);
             INFO(k.name << " " << modeName(mode));
             REQUIRE(gp.n_owned == cpu.n_owned);
             CHECK(gp.id == cpu.id);
@@ -193,18 +172,10 @@ TEST_CASE("Loop modes and the CUDA graph give the same sums", "[fluid][gpu]") {
     for (bool graph : {false, true}) {
         StepperOptions opt;
         opt.use_graph = graph;
-        CudaFluidStepper g(cfg, sim->fluidParams(), opt);
-        g.upload(sim->particles());
-        g.evaluate();
-        std::string lim;
-        double dt = g.computeTimeStep(lim);
-        for (int s = 0; s < 10; ++s) {
-            const gpu::StepReport r = g.step(dt);
-            REQUIRE(r.ok());
-            dt = timeStepFromMaxima(cfg, sim->fluidParams(), std::sqrt(r.maxima.vmax2), std::sqrt(r.maxima.amax2), lim);
-        }
+        auto g = startedStepper(cfg, sim->fluidParams(), sim->particles(), opt);
+        stepDevice(*g, cfg, sim->fluidParams(), 10);
         Particles gp;
-        g.download(gp);
+        g->download(gp);
         res.push_back(gp);
     }
     CHECK(res[0].id == res[1].id);
@@ -268,9 +239,7 @@ TEST_CASE("GPU run-time checks name the first offending particle", "[fluid][gpu]
     g.upload(p);
     CHECK(g.check().ok());
     // find fluid slots to spoil (device order = host order until a rebuild)
-    std::vector<std::size_t> fluid;
-    for (std::size_t i = 0; i < p.n_owned; ++i)
-        if (p.kind[i] == kFluid) fluid.push_back(i);
+    const std::vector<std::size_t> fluid = slotsOfKind(p, kFluid);
     REQUIRE(fluid.size() > 200);
     const std::size_t s_rho = fluid[10], s_dom = fluid[30], s_nan1 = fluid[50], s_nan2 = fluid[100];
     p.rho[s_rho] = real(2.0) * p.rho[s_rho];
@@ -309,21 +278,13 @@ TEST_CASE("Short GPU run of every mode", "[fluid][gpu][memcheck]") {
                 opt.loop = mode;
                 opt.use_graph = graph;
                 opt.time_stages = true;
-                CudaFluidStepper g(cfg, sim.fluidParams(), opt);
-                g.upload(sim.particles());
-                g.evaluate();
-                std::string lim;
-                double dt = g.computeTimeStep(lim);
-                for (int s = 0; s < 3; ++s) {
-                    const gpu::StepReport r = g.step(dt);
-                    REQUIRE(r.ok());
-                    dt = g.computeTimeStep(lim);
-                }
-                const gpu::NeighborStats st = g.neighborStats();
+                auto g = startedStepper(cfg, sim.fluidParams(), sim.particles(), opt);
+                stepDevice(*g, cfg, sim.fluidParams(), 3);
+                const gpu::NeighborStats st = g->neighborStats();
                 CHECK(st.neighbors_per_particle > 10);
                 CHECK(st.candidates_per_particle > st.neighbors_per_particle);
                 Particles out;
-                g.download(out);
+                g->download(out);
                 CHECK(out.n_owned == sim.particles().n_owned);
             }
     }

@@ -1,0 +1,102 @@
+// SPDX-License-Identifier: BSD-3-Clause
+//! \file gpu_util.hpp
+//! \brief Helpers of the GPU tests and benchmark programs (no Catch2 here; gpu_compare.hpp adds
+//! the test-only ones): wall clock, comma lists, the stepper variants by name, the command-line
+//! reader, a started stepper, device steps that stop the program on a failed check.
+#pragma once
+
+#include <amalgam/deck/config.hpp>
+#include <amalgam/gpu/cuda_fluid.hpp>
+#include <amalgam/gpu/time_step.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace amalgam::gputest {
+
+inline double now() {
+    using namespace std::chrono;
+    return duration<double>(steady_clock::now().time_since_epoch()).count();
+}
+
+inline std::vector<std::string> split(const std::string& s, char sep = ',') {
+    std::vector<std::string> out;
+    std::stringstream ss(s);
+    std::string item;
+    while (std::getline(ss, item, sep))
+        if (!item.empty()) out.push_back(item);
+    return out;
+}
+
+//! A stepper configuration by name: plain | tasks | queued (the loop mode; a solid deck runs
+//! its neighbour passes over cell tasks in both task modes), "-fast" for the fast-math
+//! kernels, "-graph" for CUDA-graph replay.
+struct Variant {
+    std::string name;
+    gpu::StepperOptions opt;
+};
+
+inline Variant parseVariant(const std::string& name) {
+    Variant v;
+    v.name = name;
+    if (name.rfind("plain", 0) == 0) v.opt.loop = gpu::LoopMode::PerParticle;
+    else if (name.rfind("tasks", 0) == 0) v.opt.loop = gpu::LoopMode::CellTasks;
+    else v.opt.loop = gpu::LoopMode::CellTasksQueued;
+    v.opt.fast_math = name.find("-fast") != std::string::npos;
+    v.opt.use_graph = name.find("-graph") != std::string::npos;
+    return v;
+}
+
+//! Walks argv: `while (args.next(a))`, and `args.value(a)` for the value of option a (the
+//! program exits with 2 when it is missing).
+struct Args {
+    int argc;
+    char** argv;
+    int k{0};
+    bool next(std::string& a) {
+        if (++k >= argc) return false;
+        a = argv[k];
+        return true;
+    }
+    std::string value(const std::string& a) {
+        if (k + 1 >= argc) {
+            std::fprintf(stderr, "bench: %s needs a value\n", a.c_str());
+            std::exit(2);
+        }
+        return argv[++k];
+    }
+};
+
+//! A stepper with these options, loaded with `p` and evaluated (rebuild + forces), as a run
+//! starts.
+inline std::unique_ptr<gpu::CudaFluidStepper> startedStepper(const Config& cfg, const FluidParams& fp,
+                                                             const Particles& p, gpu::StepperOptions opt = {}) {
+    auto g = std::make_unique<gpu::CudaFluidStepper>(cfg, fp, opt);
+    g->upload(p);
+    g->evaluate();
+    return g;
+}
+
+//! `count` device steps from dt, each next dt from the step's maxima (one synchronisation per
+//! step, as a run has); a failed check ends the program (exit 1). Returns the next dt.
+inline double stepOrExit(gpu::CudaFluidStepper& g, const Config& cfg, const FluidParams& fp, int count, double dt,
+                         const char* what) {
+    std::string lim;
+    for (int s = 0; s < count; ++s) {
+        const gpu::StepReport rep = g.step(dt);
+        if (!rep.ok()) {
+            std::fprintf(stderr, "bench: check failed in %s step %d\n", what, s);
+            std::exit(1);
+        }
+        dt = timeStepFromMaxima(cfg, fp, std::sqrt(rep.maxima.vmax2), std::sqrt(rep.maxima.amax2), lim);
+    }
+    return dt;
+}
+
+} // namespace amalgam::gputest
