@@ -777,13 +777,15 @@ struct CudaFluidStepper::Impl {
             if (in_step) {
                 // a, drho and p are recomputed for every particle before they are read
                 for (int f : fields_in_step) reorderField(rf[f], tmp_real, perm);
-                reorderField(vhx, tmp_real, perm);
-                reorderField(vhy, tmp_real, perm);
-                reorderField(vhz, tmp_real, perm);
-                reorderField(rhoh, tmp_real, perm);
             } else {
                 for (int f = 0; f < kRealFields; ++f) reorderField(rf[f], tmp_real, perm);
             }
+            // the half-step velocity and density: a rebuild between kickDrift and finalKick
+            // (the step's, or a caller's) keeps them with their particles
+            reorderField(vhx, tmp_real, perm);
+            reorderField(vhy, tmp_real, perm);
+            reorderField(vhz, tmp_real, perm);
+            reorderField(rhoh, tmp_real, perm);
             reorderVoid<std::int64_t>(id, tmp64, perm);
             reorderVoid<std::int32_t>(kind, tmp32, perm);
             reorderVoid<std::int32_t>(material, tmp32, perm);
