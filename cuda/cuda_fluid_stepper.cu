@@ -1138,7 +1138,8 @@ double CudaFluidStepper::computeTimeStep(std::string& limiter) {
 
 StepReport CudaFluidStepper::step(double dt) {
     Impl& s = *impl_;
-    s.requireGrid("step");
+    // no grid needed: the step's rebuild makes it (the drift reads a and drho in upload order,
+    // the fields the in-step reorder leaves behind are recomputed before they are read)
     *s.h_dt = dt;
     if (s.halo) {
         s.stepWithGhosts();
