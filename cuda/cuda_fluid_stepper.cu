@@ -1310,9 +1310,9 @@ double CudaFluidStepper::computeTimeStep(std::string& limiter) {
 
 StepReport CudaFluidStepper::step(double dt) {
     Impl& s = *impl_;
-    // no grid needed before: the step rebuilds the neighbours after its drift, and what it reads
-    // before (v, a, rho, drho; s, ds of solids) is in slot order since upload() or the last
-    // rebuild (Simulation steps straight after upload)
+    // no grid needed: the step's rebuild makes it (the drift reads a and drho, and s, ds of
+    // solids, in upload order; the fields the in-step reorder leaves behind are recomputed
+    // before they are read)
     *s.h_dt = dt;
     if (s.halo) {
         s.stepWithGhosts();
