@@ -391,3 +391,25 @@ TEST_CASE("sand column collapse a = 2.0 (3D, axisymmetric): runout within 15% of
     // a > 1.7: the top comes down (h_inf < h0)
     CHECK(r.h_centre / r.h0 < 1.0);
 }
+
+TEST_CASE("wet sand column a = 2.0 with 1 kPa cohesion stands (critical height 32 cm > 20 cm)", "[solid][column]") {
+    // inputs/15_wet_sand_column_3d at the coarse resolution of the dry a = 2.0 gate, with the
+    // wet_sand preset's cohesion: a vertical cut stands to H_c = 4 c / (rho g) tan(45 + phi/2)
+    // = 0.32 m, above the column's 0.2 m, so the column must not collapse (the dry one runs
+    // out to 1.6 a^(1/2) r0); the 200 Pa deck collapses part way (notes/measurements.md).
+    // runColumn stops once the kinetic energy is below 1e-4 of the potential energy (after
+    // t = 0.1 s, about sqrt(H/g)); the same column run to t = 1 s ends the same (-0.020, 0.99).
+    const ColumnResult r = runColumn("15_wet_sand_column_3d/wet_sand_column_a20.yaml", "wet_sand_column_a20_c1000",
+                                     {"materials.sand.solid.cohesion=1000", "sph.dx=0.0125",
+                                      "domain.lower=[-0.475, -0.05, -0.475]", "domain.upper=[0.475, 0.23, 0.475]",
+                                      "bodies[1].shape={union: [{cylinder: {center: [0, -0.0375, 0], radius: 0.4575, length: 0.0375, axis: y}},"
+                                      " {difference: [{cylinder: {center: [0, 0, 0], radius: 0.4575, length: 0.0375, axis: y}},"
+                                      " {cylinder: {center: [0, 0, 0], radius: 0.42, length: 0.0375, axis: y}}]}]}"},
+                                     0.6, false);
+    std::printf("  wet sand c = 1 kPa: runout %.3f, h_centre/h0 %.3f, t = %.3f s, %zu particles, %.1f s\n", r.runout,
+                r.h_centre / r.h0, r.t, r.particles, r.secs);
+    record("wet_sand_column_a20_c1000", "runout (r_inf - r0)/r0 of a standing column", r.runout, 0.05, r.particles,
+           r.steps, r.secs);
+    CHECK(r.runout < 0.05);
+    CHECK(r.h_centre / r.h0 >= 0.95);
+}
