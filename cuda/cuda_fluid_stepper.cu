@@ -57,7 +57,7 @@ namespace detail {
 namespace {
 
 constexpr int kBlock = 256;
-constexpr int kMaxHaloFields = 16;
+constexpr int kMaxHaloFields = 32; // 12 fluid reals + 18 of the stress group
 
 //! Device result of one check: lowest failing slot per kind (0xffffffff: none), maxima as the
 //! bit patterns of non-negative doubles (they order like unsigned integers), ids of the slots.
@@ -471,10 +471,11 @@ struct CudaFluidStepper::Impl {
     std::uint32_t *send_slot{nullptr}, *send_base{nullptr}, *send_cnt{nullptr};
     std::uint32_t *recv_base{nullptr}, *recv_cnt{nullptr};
     std::size_t n_send{0};
-    real *d_send{nullptr}, *d_recv{nullptr};       // kMaxHaloFields reals per entry
+    real *d_send{nullptr}, *d_recv{nullptr};       // the widest refresh's reals per entry
     real *h_send{nullptr}, *h_recv{nullptr};       // pinned
     GhostExchange exchange;
     bool halo{false}; // uploaded with a ghost plan: every step refreshes the ghosts
+    std::size_t halo_width{0}; // reals per entry the halo buffers hold
 
     Impl(const Config& c, const FluidParams& f, StepperOptions o) : cfg(c), fp(f), opt(o) {
         if (opt.device >= 0) AMALGAM_CUDA_CHECK(cudaSetDevice(opt.device));
@@ -941,6 +942,10 @@ struct CudaFluidStepper::Impl {
                      {kGroupWallVelocity, fWVX}, {kGroupWallVelocity, fWVY}, {kGroupWallVelocity, fWVZ}};
         for (const auto& t : table)
             if (groups & t.group) F.f[F.count++] = rf[t.field];
+        // the solid's kGroupStress: s, R and B (the neighbour sums read all three)
+        if (solids && (groups & kGroupStress))
+            for (int base : {int(sS), int(sR), int(sB)})
+                for (int q = 0; q < 6; ++q) F.f[F.count++] = sf[base + q];
         return F;
     }
 
@@ -951,6 +956,7 @@ struct CudaFluidStepper::Impl {
         if (!halo) return;
         const HaloFields F = haloFields(groups);
         const std::size_t nf = static_cast<std::size_t>(F.count);
+        if (nf > halo_width) throw std::logic_error("CudaFluidStepper: a ghost refresh wider than its buffers");
         const std::size_t ng = n - n_owned;
         {
             Scope t(*this, kHalo);
@@ -985,16 +991,34 @@ struct CudaFluidStepper::Impl {
         checkInto(0);
         refreshGhosts(kGroupPosition | kGroupVelocity | kGroupDensity);
         rebuild(true);
+        neighbourStages(d_dt, true);
+        finalKick(d_dt, 0);
+        if (solids) solidCorrect(d_dt, 0);
+        checkInto(1);
+        checkFinish(2);
+    }
+
+    // The stages between the rebuild and the final kick, with the ghost refreshes of the CPU
+    // step (Simulation::step's refreshGhosts calls; no-ops on one rank): [density], solid
+    // predict (s*, p*, R*), walls, solid correction (B, wall stress), forces.
+    void neighbourStages(const double* dt_dev, bool half_step) {
         if (!continuity) {
             density();
             refreshGhosts(kGroupDensity);
         }
+        if (solids) {
+            solidPredict(dt_dev, 0, half_step);
+            refreshGhosts(kGroupPressure | kGroupStress);
+        }
         walls();
         refreshGhosts(kGroupPressure | kGroupDensity | kGroupMass | kGroupWallVelocity);
-        forces();
-        finalKick(d_dt, 0);
-        checkInto(1);
-        checkFinish(2);
+        if (solids) {
+            solidCorrection();
+            refreshGhosts(kGroupStress);
+            solidForces();
+        } else {
+            forces();
+        }
     }
 
     void invalidateGraph() {
@@ -1116,10 +1140,13 @@ void CudaFluidStepper::upload(const Particles& p, const GhostPlan& plan, GhostEx
     s.send_cnt = s.ghostAlloc<std::uint32_t>(ne);
     s.recv_base = s.ghostAlloc<std::uint32_t>(ng);
     s.recv_cnt = s.ghostAlloc<std::uint32_t>(ng);
-    s.d_send = s.ghostAlloc<real>(ne * kMaxHaloFields);
-    s.d_recv = s.ghostAlloc<real>(ng * kMaxHaloFields);
-    AMALGAM_CUDA_CHECK(cudaMallocHost(reinterpret_cast<void**>(&s.h_send), std::max<std::size_t>(ne, 1) * kMaxHaloFields * sizeof(real)));
-    AMALGAM_CUDA_CHECK(cudaMallocHost(reinterpret_cast<void**>(&s.h_recv), std::max<std::size_t>(ng, 1) * kMaxHaloFields * sizeof(real)));
+    // the widest refresh: 7 reals (x, v, rho) or 6 (p, rho, m, v_noslip); with solids p + 18
+    const std::size_t width = s.solids ? 19 : 7;
+    s.halo_width = width;
+    s.d_send = s.ghostAlloc<real>(ne * width);
+    s.d_recv = s.ghostAlloc<real>(ng * width);
+    AMALGAM_CUDA_CHECK(cudaMallocHost(reinterpret_cast<void**>(&s.h_send), std::max<std::size_t>(ne, 1) * width * sizeof(real)));
+    AMALGAM_CUDA_CHECK(cudaMallocHost(reinterpret_cast<void**>(&s.h_recv), std::max<std::size_t>(ng, 1) * width * sizeof(real)));
     // host tables: home = identity (device order = host order until the first rebuild)
     std::vector<std::uint32_t> home(n), sbase(ne), scnt(ne), rbase(ng), rcnt(ng);
     for (std::size_t k = 0; k < n; ++k) home[k] = static_cast<std::uint32_t>(k);
@@ -1271,14 +1298,7 @@ void CudaFluidStepper::finalKick(double dt) { impl_->finalKick(nullptr, dt); }
 void CudaFluidStepper::evaluate() {
     Impl& s = *impl_;
     s.rebuild(false);
-    if (!s.continuity) {
-        s.density();
-        s.refreshGhosts(kGroupDensity);
-    }
-    if (s.solids) s.solidPredict(nullptr, 0, false);
-    s.walls();
-    s.refreshGhosts(kGroupPressure | kGroupDensity | kGroupMass | kGroupWallVelocity);
-    s.forces();
+    s.neighbourStages(nullptr, false);
 }
 
 bool CudaFluidStepper::hasSolids() const { return impl_->solids; }

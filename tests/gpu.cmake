@@ -45,7 +45,7 @@ target_compile_definitions(amalgam_bench_solid PRIVATE AMALGAM_SOURCE_DIR="${CMA
 target_compile_options(amalgam_bench_solid PRIVATE -Wall -Wextra)
 
 # Several ranks sharing the GPU(s): tests/gpu_mpi, run at each rank count of
-# AMALGAM_MPI_TEST_RANKS; ctest names gpu.mpi.np<N>, labels gpu, mpi and fluid.
+# AMALGAM_MPI_TEST_RANKS; ctest names gpu.mpi.<area>.np<N>, labels gpu, mpi and the area.
 add_executable(amalgam_gpu_mpi_tests ${CMAKE_CURRENT_SOURCE_DIR}/gpu_mpi/test_gpu_ranks.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/mpi/main_mpi.cpp)
 target_link_libraries(amalgam_gpu_mpi_tests PRIVATE amalgam::core Catch2::Catch2 MPI::MPI_CXX)
@@ -53,12 +53,15 @@ target_compile_definitions(amalgam_gpu_mpi_tests PRIVATE AMALGAM_MPI_TESTS_NEED_
   AMALGAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" AMALGAM_BINARY_DIR="${CMAKE_BINARY_DIR}")
 target_compile_options(amalgam_gpu_mpi_tests PRIVATE -Wall -Wextra)
 foreach(n ${AMALGAM_MPI_TEST_RANKS})
-  add_test(NAME gpu.mpi.np${n}
-    COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${n} --oversubscribe ${MPIEXEC_PREFLAGS}
-            $<TARGET_FILE:amalgam_gpu_mpi_tests> ${MPIEXEC_POSTFLAGS} "[mpi][gpu]" --durations yes
-    WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
-  set_tests_properties(gpu.mpi.np${n} PROPERTIES LABELS "gpu;mpi;fluid" PROCESSORS ${n} TIMEOUT 900
-    RESOURCE_LOCK gpu SKIP_RETURN_CODE 77)
-  set_property(TEST gpu.mpi.np${n} APPEND PROPERTY ENVIRONMENT
-    "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;HDF5_USE_FILE_LOCKING=FALSE")
+  foreach(area fluid solid)
+    set(_name gpu.mpi.${area}.np${n})
+    add_test(NAME ${_name}
+      COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${n} --oversubscribe ${MPIEXEC_PREFLAGS}
+              $<TARGET_FILE:amalgam_gpu_mpi_tests> ${MPIEXEC_POSTFLAGS} "[mpi][gpu][${area}]" --durations yes
+      WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+    set_tests_properties(${_name} PROPERTIES LABELS "gpu;mpi;${area}" PROCESSORS ${n} TIMEOUT 900
+      RESOURCE_LOCK gpu SKIP_RETURN_CODE 77)
+    set_property(TEST ${_name} APPEND PROPERTY ENVIRONMENT
+      "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;HDF5_USE_FILE_LOCKING=FALSE")
+  endforeach()
 endforeach()

@@ -116,10 +116,6 @@ std::string Simulation::useCuda() {
     // collective: every rank needs a device, or all run on the CPU
     const bool here = gpu::cudaDeviceAvailable(&why);
     if (!comm_.allTrue(here)) return here ? "no CUDA device on another rank" : "no CUDA device: " + why;
-    // the solid stages have no device halo refresh of the stress group yet
-    if (solids_ && comm_.size() > 1)
-        return "solid materials run on the GPU on one rank so far (this run has " + std::to_string(comm_.size()) +
-               " ranks)";
     for (bool per : cfg_.domain.periodic)
         if (per) return "periodic domains run on the CPU so far";
     want_gpu_ = true;

@@ -76,3 +76,12 @@ TEST_CASE("GPU on several ranks with density summation matches one rank", "[mpi]
                                 {"sph.dx=0.02", "sph.density=summation"});
     compareRanks(cfg, 0.2, "2d dam break, summation");
 }
+
+TEST_CASE("GPU on several ranks: a yielding sand column is bitwise the one-rank GPU run", "[mpi][gpu][solid]") {
+    // inputs/13 a = 0.9 at r0/dx = 10 on a small floor (as tests/gpu/test_gpu_solid.cpp): the
+    // stress group (s, R, B) goes through the device halo too
+    const Config cfg = loadCase("13_sand_column_3d/sand_column_a09.yaml", "gpu_ranks_column",
+                                {"sph.dx=0.01", "domain.lower=[-0.25, -0.04, -0.25]", "domain.upper=[0.25, 0.12, 0.25]",
+                                 "bodies[1].shape={cylinder: {center: [0, -0.03, 0], radius: 0.2, length: 0.03, axis: y}}"});
+    compareRanks(cfg, 0.05, "sand column a=0.9 dx=0.01");
+}
