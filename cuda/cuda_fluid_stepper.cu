@@ -207,6 +207,7 @@ struct CheckView {
     Vec3 lower, upper;
     real max_density_deviation;
     int dim;
+    bool periodic[3];          //!< periodic axes are not checked for domain exit (wrapped at migration)
     const std::uint32_t* home; //!< host slot of each device slot; null: every slot is owned
     std::uint32_t n_owned;     //!< host slots >= n_owned are ghosts
     const real* s[6];            //!< deviatoric stress (solid decks; null otherwise)
@@ -243,6 +244,7 @@ __global__ void checkKernel(const __grid_constant__ FluidParams P, std::uint32_t
             bad_nan = i;
         } else {
             for (int d = 0; d < C.dim; ++d) {
+                if (C.periodic[d]) continue;
                 const real xd = d == 0 ? C.x[i] : (d == 1 ? C.y[i] : C.z[i]);
                 if (xd < C.lower[d] || xd > C.upper[d]) bad_dom = i;
             }
@@ -294,6 +296,12 @@ __global__ void checkFinishKernel(DeviceCheck* c, int count, std::uint32_t n, co
 struct HaloFields {
     real* f[kMaxHaloFields];
     int count;
+    int pos; //!< index of x in f (y, z follow) when the refresh carries positions, else -1
+};
+
+//! The periodic shifts of the plan (shift[0] is zero), added to the positions of images.
+struct HaloShifts {
+    real s[27][3];
 };
 
 // where[home[k]] = k: the device slot of every host slot, after a reorder.
@@ -309,13 +317,23 @@ __device__ __forceinline__ std::size_t haloIndex(std::uint32_t e, std::uint32_t 
     return std::size_t(base) * std::size_t(nf) + std::size_t(f) * cnt + (e - base);
 }
 
-__global__ void haloPackKernel(std::uint32_t ne, const std::uint32_t* slot, const std::uint32_t* base,
-                               const std::uint32_t* cnt, const std::uint32_t* where, const HaloFields F, real* buf) {
+__global__ void haloPackKernel(std::uint32_t ne, const std::uint32_t* slot, const std::uint8_t* shift,
+                               const std::uint32_t* base, const std::uint32_t* cnt, const std::uint32_t* where,
+                               const HaloFields F, const __grid_constant__ HaloShifts S, real* buf) {
     const std::uint32_t e = blockIdx.x * blockDim.x + threadIdx.x;
     if (e >= ne) return;
     const std::uint32_t k = where[slot[e]];
     const std::uint32_t b = base[e], c = cnt[e];
-    for (int f = 0; f < F.count; ++f) buf[haloIndex(e, b, c, f, F.count)] = F.f[f][k];
+    const int sh = shift[e];
+    for (int f = 0; f < F.count; ++f) {
+        real v = F.f[f][k];
+        // a periodic image: its position shifted, in real arithmetic like DomainComm's pack
+        if (sh != 0 && F.pos >= 0 && f >= F.pos && f < F.pos + 3) {
+            const real d = S.s[sh][f - F.pos];
+            if (d != real(0)) v = v + d;
+        }
+        buf[haloIndex(e, b, c, f, F.count)] = v;
+    }
 }
 
 __global__ void haloUnpackKernel(std::uint32_t ng, std::uint32_t n_owned, const std::uint32_t* base,
@@ -469,6 +487,9 @@ struct CudaFluidStepper::Impl {
     std::uint32_t* home_tmp{nullptr};
     std::uint32_t* where{nullptr}; // cap: device slot of each host slot
     std::uint32_t *send_slot{nullptr}, *send_base{nullptr}, *send_cnt{nullptr};
+    std::uint8_t* send_shift{nullptr};
+    HaloShifts shifts{};
+    std::size_t self_send{0}, self_recv{0}, self_count{0}; // this rank's own periodic images
     std::uint32_t *recv_base{nullptr}, *recv_cnt{nullptr};
     std::size_t n_send{0};
     real *d_send{nullptr}, *d_recv{nullptr};       // the widest refresh's reals per entry
@@ -488,15 +509,13 @@ struct CudaFluidStepper::Impl {
             sp = makeSolidStageParams(cfg, fp.kernel);
             sk = opt.fast_math ? solidKernelsFast() : solidKernelsPrecise();
         }
-        for (int d = 0; d < cfg.domain.dim; ++d)
-            if (cfg.domain.periodic[static_cast<std::size_t>(d)])
-                throw std::invalid_argument("CudaFluidStepper: periodic domains need ghost images, not on the GPU yet");
         const real dx = cfg.sph.dx;
         wall_volume = cfg.domain.dim == 2 ? dx * dx : dx * dx * dx;
         w0 = fp.kernel.W(0);
         // the same grid as Simulation's CellList
         CellList cl;
-        cl.setGeometry(cfg.domain.dim, cfg.domain.lower, cfg.domain.upper, fp.kernel.support(), fp.kernel.support());
+        cl.setGeometry(cfg.domain.dim, cfg.domain.lower, cfg.domain.upper, fp.kernel.support(),
+                       opt.grid_margin > 0 ? opt.grid_margin : fp.kernel.support());
         grid = cl.view();
         if (cl.numCells() >= 0xffffffffull) throw std::runtime_error("CUDA stepper: too many cells for 32-bit ranges");
         ncell = static_cast<std::uint32_t>(cl.numCells());
@@ -559,6 +578,8 @@ struct CudaFluidStepper::Impl {
         h_send = h_recv = nullptr;
         ghost_bytes = 0;
         home = home_tmp = where = send_slot = send_base = send_cnt = recv_base = recv_cnt = nullptr;
+        send_shift = nullptr;
+        self_count = 0;
         d_send = d_recv = nullptr;
         n_send = 0;
     }
@@ -639,7 +660,8 @@ struct CudaFluidStepper::Impl {
         CheckView c{rf[fX], rf[fY], rf[fZ], rf[fVX], rf[fVY], rf[fVZ], rf[fRHO], rf[fAX], rf[fAY], rf[fAZ], rf[fP],
                     static_cast<const std::int32_t*>(kind), static_cast<const std::int32_t*>(material),
                     static_cast<const std::int64_t*>(id), cfg.domain.lower, cfg.domain.upper,
-                    cfg.checks.max_density_deviation, cfg.domain.dim, halo ? home : nullptr,
+                    cfg.checks.max_density_deviation, cfg.domain.dim,
+                    {cfg.domain.periodic[0], cfg.domain.periodic[1], cfg.domain.periodic[2]}, halo ? home : nullptr,
                     static_cast<std::uint32_t>(n_owned), {}, {}};
         for (int q = 0; q < 6; ++q) c.s[q] = solids ? sf[sS + q] : nullptr;
         for (int m = 0; m < kMaxMaterials; ++m) c.cracks[m] = solids && sp.is_solid[m] && sp.mat[m].tension_cracking;
@@ -940,8 +962,12 @@ struct CudaFluidStepper::Impl {
                      {kGroupVelocity, fVX},     {kGroupVelocity, fVY},     {kGroupVelocity, fVZ},
                      {kGroupDensity, fRHO},     {kGroupPressure, fP},      {kGroupMass, fM},
                      {kGroupWallVelocity, fWVX}, {kGroupWallVelocity, fWVY}, {kGroupWallVelocity, fWVZ}};
+        F.pos = -1;
         for (const auto& t : table)
-            if (groups & t.group) F.f[F.count++] = rf[t.field];
+            if (groups & t.group) {
+                if (t.field == fX) F.pos = F.count;
+                F.f[F.count++] = rf[t.field];
+            }
         // the solid's kGroupStress: s, R and B (the neighbour sums read all three)
         if (solids && (groups & kGroupStress))
             for (int base : {int(sS), int(sR), int(sB)})
@@ -962,7 +988,8 @@ struct CudaFluidStepper::Impl {
             Scope t(*this, kHalo);
             if (n_send > 0) {
                 haloPackKernel<<<gridFor(n_send, kBlock), kBlock, 0, stream>>>(
-                    static_cast<std::uint32_t>(n_send), send_slot, send_base, send_cnt, where, F, d_send);
+                    static_cast<std::uint32_t>(n_send), send_slot, send_shift, send_base, send_cnt, where, F, shifts,
+                    d_send);
                 AMALGAM_CUDA_LAUNCHED("halo pack");
             }
             if (!opt.device_mpi && n_send > 0)
@@ -975,6 +1002,11 @@ struct CudaFluidStepper::Impl {
         Scope t(*this, kHalo);
         if (!opt.device_mpi && ng > 0)
             AMALGAM_CUDA_CHECK(cudaMemcpyAsync(d_recv, h_recv, ng * nf * sizeof(real), cudaMemcpyHostToDevice, stream));
+        // this rank's own periodic images: its send block is its receive block (same count,
+        // same layout), copied on the device after the exchange, which leaves it alone
+        if (self_count > 0)
+            AMALGAM_CUDA_CHECK(cudaMemcpyAsync(d_recv + self_recv * nf, d_send + self_send * nf,
+                                               self_count * nf * sizeof(real), cudaMemcpyDeviceToDevice, stream));
         if (ng > 0) {
             haloUnpackKernel<<<gridFor(ng, kBlock), kBlock, 0, stream>>>(
                 static_cast<std::uint32_t>(ng), static_cast<std::uint32_t>(n_owned), recv_base, recv_cnt, where, F,
@@ -1122,8 +1154,9 @@ void CudaFluidStepper::upload(const Particles& p, const GhostPlan& plan, GhostEx
         throw std::invalid_argument("CudaFluidStepper::upload: solid decks run on one rank on the GPU so far (the "
                                     "stress group has no device ghost refresh yet)");
     const std::size_t self = static_cast<std::size_t>(plan.self);
-    if (plan.send_begin[self + 1] != plan.send_begin[self])
-        throw std::invalid_argument("CudaFluidStepper::upload: periodic images (self ghosts) are not on the GPU yet");
+    if (plan.send_begin[self + 1] - plan.send_begin[self] != plan.recv_begin[self + 1] - plan.recv_begin[self])
+        throw std::invalid_argument("CudaFluidStepper::upload: the plan's own images do not match");
+    if (plan.shifts.size() > 27) throw std::invalid_argument("CudaFluidStepper::upload: more than 27 periodic shifts");
     uploadSlots(p);
     AMALGAM_CUDA_CHECK(cudaStreamSynchronize(s.stream));
     s.freeGhostStorage();
@@ -1138,6 +1171,17 @@ void CudaFluidStepper::upload(const Particles& p, const GhostPlan& plan, GhostEx
     s.send_slot = s.ghostAlloc<std::uint32_t>(ne);
     s.send_base = s.ghostAlloc<std::uint32_t>(ne);
     s.send_cnt = s.ghostAlloc<std::uint32_t>(ne);
+    s.send_shift = s.ghostAlloc<std::uint8_t>(ne);
+    s.shifts = HaloShifts{};
+    for (std::size_t k = 0; k < plan.shifts.size(); ++k)
+    {
+        s.shifts.s[k][0] = plan.shifts[k].x;
+        s.shifts.s[k][1] = plan.shifts[k].y;
+        s.shifts.s[k][2] = plan.shifts[k].z;
+    }
+    s.self_send = plan.send_begin[self];
+    s.self_recv = plan.recv_begin[self];
+    s.self_count = plan.send_begin[self + 1] - plan.send_begin[self];
     s.recv_base = s.ghostAlloc<std::uint32_t>(ng);
     s.recv_cnt = s.ghostAlloc<std::uint32_t>(ng);
     // the widest refresh: 7 reals (x, v, rho) or 6 (p, rho, m, v_noslip); with solids p + 18
@@ -1169,6 +1213,8 @@ void CudaFluidStepper::upload(const Particles& p, const GhostPlan& plan, GhostEx
     put(s.send_slot, plan.send_slot);
     put(s.send_base, sbase);
     put(s.send_cnt, scnt);
+    if (ne > 0)
+        AMALGAM_CUDA_CHECK(cudaMemcpy(s.send_shift, plan.send_shift.data(), ne, cudaMemcpyHostToDevice));
     put(s.recv_base, rbase);
     put(s.recv_cnt, rcnt);
 }

@@ -69,8 +69,8 @@ Simulation::Simulation(const Config& cfg, const Communicator& comm) : cfg_(cfg),
     for (int d = 0; d < cfg_.domain.dim; ++d) periodic = periodic || cfg_.domain.periodic[static_cast<std::size_t>(d)];
     // periodic images of ghosts lie up to support + skin beyond the domain: keep them in cells
     // of their own (the grid is global and the same on every rank)
-    cells_.setGeometry(cfg_.domain.dim, cfg_.domain.lower, cfg_.domain.upper, support,
-                       periodic ? 2 * support + skin_ : support);
+    grid_margin_ = periodic ? 2 * support + skin_ : support;
+    cells_.setGeometry(cfg_.domain.dim, cfg_.domain.lower, cfg_.domain.upper, support, grid_margin_);
     DomainOptions dopt;
     dopt.dim = cfg_.domain.dim;
     dopt.lower = cfg_.domain.lower;
@@ -116,8 +116,6 @@ std::string Simulation::useCuda() {
     // collective: every rank needs a device, or all run on the CPU
     const bool here = gpu::cudaDeviceAvailable(&why);
     if (!comm_.allTrue(here)) return here ? "no CUDA device on another rank" : "no CUDA device: " + why;
-    for (bool per : cfg_.domain.periodic)
-        if (per) return "periodic domains run on the CPU so far";
     want_gpu_ = true;
     return "";
 }
@@ -127,6 +125,7 @@ void Simulation::startGpu() {
     // ranks of a node share its GPUs round-robin (several ranks on one GPU work too)
     opt.device = comm_.nodeRank();
     opt.device_mpi = comm_.size() > 1 && Communicator::cudaAwareMpi();
+    opt.grid_margin = grid_margin_; // periodic images have cells of their own, as on the CPU
     gpu_ = std::make_unique<gpu::CudaFluidStepper>(cfg_, fp_, opt);
     uploadToGpu();
     host_fresh_ = true;
@@ -139,8 +138,14 @@ void Simulation::startGpu() {
     }
 }
 
+bool Simulation::gpuHalo() const {
+    bool periodic = false;
+    for (int d = 0; d < cfg_.domain.dim; ++d) periodic = periodic || cfg_.domain.periodic[static_cast<std::size_t>(d)];
+    return comm_.size() > 1 || periodic;
+}
+
 void Simulation::uploadToGpu() {
-    if (comm_.size() > 1) {
+    if (gpuHalo()) {
         DomainComm* dom = dom_.get();
         gpu_->upload(p_, dom_->ghostPlan(), [dom](const void* send, void* recv, std::size_t bpe) {
             dom->exchangeGhostBuffers(send, recv, bpe);
@@ -177,7 +182,7 @@ void Simulation::stepGpu() {
     const double comm_t0 = dom_->stats().time + t_.reduce;
     const double refresh_t0 = dom_->stats().time_refresh;
     const double bytes0 = dom_->stats().bytes_sent, rbytes0 = dom_->stats().bytes_refresh;
-    if (comm_.size() > 1) {
+    if (gpuHalo()) {
         // no particle moves farther than dt |v + dt/2 a| in a step: rebuild the halo before the
         // sum of these bounds since the last rebuild exceeds half the skin
         const double bound = dt * (gpu_vmax_ + 0.5 * dt * gpu_amax_);

@@ -38,8 +38,9 @@
 //! results are overwritten by the next refresh); the checks and maxima see owned slots only.
 //! Migration and ghost rebuilds stay on the host (download, DomainComm, upload), when the
 //! solver's displacement bound says the halo's skin is used up. The CUDA graph is off with
-//! ghosts. Periodic domains are refused, and so are solid decks with ghosts (the stress group
-//! has no device refresh yet: solids run on one rank).
+//! ghosts. The stress group (s, R, B) of solid decks travels the same way. Periodic domains use
+//! the mechanism on one rank as on many: the rank's own images are a block of the plan, shifted
+//! in the pack and copied on the device.
 #pragma once
 
 #include <amalgam/comm/domain.hpp>
@@ -121,6 +122,9 @@ struct StepperOptions {
     bool use_graph{false};
     //! Record cudaEvents around every stage (StageTimes). Off in graph mode.
     bool time_stages{false};
+    //! Margin of the cell grid beyond the domain [m] (Simulation's: 2 support + skin with
+    //! periodic axes, for the images); 0: one kernel support.
+    real grid_margin{0};
     //! The CUDA device to use (cudaSetDevice); -1: the current one.
     int device{-1};
     //! Ghost refreshes hand device buffers to the exchange (a CUDA-aware MPI) instead of

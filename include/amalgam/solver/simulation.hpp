@@ -94,10 +94,10 @@ public:
     ~Simulation();
 
     //! Run the steps on the GPU (CUDA backend). Call before initialize() / restart().
-    //! Returns an empty string, or why the GPU path cannot run this deck here (no device, more
-    //! rank without one, periodic domains: those run on the CPU so far; a deck with solid
-    //! materials runs on the GPU on one rank). Collective. Several ranks may share one GPU.
-    //! Fluids, walls and the elastoplastic solid (kinds solid and fixed solid) run on the GPU.
+    //! Returns an empty string, or why the GPU path cannot run here (no CUDA device on some
+    //! rank). Collective. Several ranks may share one GPU. Fluids, walls and the elastoplastic
+    //! solid (kinds solid and fixed solid) run on the GPU, on any number of ranks, with or
+    //! without periodic axes.
     std::string useCuda();
     bool onGpu() const { return want_gpu_; }
 
@@ -191,8 +191,10 @@ private:
     bool host_fresh_{true};                      //!< p_ holds the device state
     double gpu_vmax_{0}, gpu_amax_{0};           //!< global fluid maxima after the last GPU step
     double gpu_disp_{0};                         //!< bound on any displacement since the last halo rebuild
+    real grid_margin_{0};                        //!< the cell grid's margin beyond the domain
     void startGpu();                              //!< upload p_ and take over the steps
     void stepGpu();
+    bool gpuHalo() const;                         //!< ghosts on the device: several ranks or periodic axes
     void uploadToGpu();                           //!< p_ (with its ghosts and plan on several ranks) to the device
     void redistributeGpu();                       //!< download, migrate + rebuild ghosts on the host, upload
     void syncFromGpu();                           //!< download into p_ (and keep it as the backup)
