@@ -86,30 +86,17 @@ TEST_CASE("GPU on several ranks: a yielding sand column is bitwise the one-rank 
     compareRanks(cfg, 0.05, "sand column a=0.9 dx=0.01");
 }
 
-namespace {
-// tests/mpi/test_invariance.cpp's periodic shear: 16^3 particles in a fully periodic box, the
-// halves sliding past each other, crossing the subdomains and the periodic faces
-const char* kShearDeck = R"(
-domain: {dim: 3, lower: [0, 0, 0], upper: [0.4, 0.4, 0.4], periodic: [true, true, true]}
-materials: {water: {rest_density: 1000, sound_speed: 30, viscosity: 1.0e-3}}
-bodies:
-  - {name: upper, kind: fluid, material: water, shape: {box: {lower: [0, 0, 0.2], upper: [0.4, 0.4, 0.4]}}, velocity: [2, 1, 0.5]}
-  - {name: lower, kind: fluid, material: water, shape: {box: {lower: [0, 0, 0], upper: [0.4, 0.4, 0.2]}}, velocity: [-2, 1, 0.5]}
-sph: {dx: 0.025, h_factor: 1.3, density: continuity}
-time: {end: 1}
-)";
-} // namespace
 
 TEST_CASE("GPU with periodic axes: the shear box on several ranks is bitwise one rank", "[mpi][gpu][fluid]") {
     // periodic images are ghosts on one rank as on many: shifted in the device pack, the
     // rank's own images copied on the device
-    compareRanks(loadText(kShearDeck, "gpu_ranks_shear"), 0.1, "periodic shear 3d");
+    compareRanks(loadText(periodicShearDeck(), "gpu_ranks_shear"), 0.1, "periodic shear 3d");
 }
 
 TEST_CASE("GPU with periodic axes matches the CPU on the same deck", "[mpi][gpu][fluid]") {
     // 1 rank on the CPU (the oracle) against all ranks on the GPU, after ~40 steps: the paths
     // differ by rounding (GPU stages are within 1e-12 / 1e-5 of the CPU per step)
-    const Config cfg = loadText(kShearDeck, "gpu_periodic_vs_cpu");
+    const Config cfg = loadText(periodicShearDeck(), "gpu_periodic_vs_cpu");
     long steps_cpu = 0;
     const Snapshot cpu = runOnRootOnly(cfg, 0.01, &steps_cpu);
     Communicator world;

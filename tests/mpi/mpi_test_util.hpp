@@ -198,4 +198,19 @@ inline Config loadText(const std::string& yaml, const std::string& name, std::ve
     return loadDeckFromString(yaml, name + ".yaml", overrides);
 }
 
+//! A periodic shear box (3D, 16^3 = 4096 particles, periodic on all axes): the halves slide
+//! past each other at +-2 m/s and drift in y and z, so particles cross the subdomains and the
+//! periodic faces again and again.
+inline const char* periodicShearDeck() {
+    return R"(
+domain: {dim: 3, lower: [0, 0, 0], upper: [0.4, 0.4, 0.4], periodic: [true, true, true]}
+materials: {water: {rest_density: 1000, sound_speed: 30, viscosity: 1.0e-3}}
+bodies:
+  - {name: upper, kind: fluid, material: water, shape: {box: {lower: [0, 0, 0.2], upper: [0.4, 0.4, 0.4]}}, velocity: [2, 1, 0.5]}
+  - {name: lower, kind: fluid, material: water, shape: {box: {lower: [0, 0, 0], upper: [0.4, 0.4, 0.2]}}, velocity: [-2, 1, 0.5]}
+sph: {dx: 0.025, h_factor: 1.3, density: continuity}
+time: {end: 1}
+)";
+}
+
 } // namespace amalgam::mpitest

@@ -73,15 +73,7 @@ TEST_CASE("3D periodic shear: the same particles, bitwise, while they cross subd
     // 16^3 = 4096 particles in a fully periodic box; the two halves slide past each other at
     // +-2 m/s (and drift in y, z), so the shear layer rolls up and particles cross the
     // subdomains (and the periodic faces) again and again
-    const std::string deck = R"(
-domain: {dim: 3, lower: [0, 0, 0], upper: [0.4, 0.4, 0.4], periodic: [true, true, true]}
-materials: {water: {rest_density: 1000, sound_speed: 30, viscosity: 1.0e-3}}
-bodies:
-  - {name: upper, kind: fluid, material: water, shape: {box: {lower: [0, 0, 0.2], upper: [0.4, 0.4, 0.4]}}, velocity: [2, 1, 0.5]}
-  - {name: lower, kind: fluid, material: water, shape: {box: {lower: [0, 0, 0], upper: [0.4, 0.4, 0.2]}}, velocity: [-2, 1, 0.5]}
-sph: {dx: 0.025, h_factor: 1.3, density: continuity}
-time: {end: 1}
-)";
+    const std::string deck = periodicShearDeck();
     const Config cfg = loadText(deck, "invariance_shear_3d");
     const double t = 0.15; // about 600 steps
     const RunResult par = runAll(cfg, t);
