@@ -499,7 +499,12 @@ struct CudaFluidStepper::Impl {
     std::size_t halo_width{0}; // reals per entry the halo buffers hold
 
     Impl(const Config& c, const FluidParams& f, StepperOptions o) : cfg(c), fp(f), opt(o) {
-        if (opt.device >= 0) AMALGAM_CUDA_CHECK(cudaSetDevice(opt.device));
+        if (opt.device >= 0) {
+            // ranks of a node share its GPUs round-robin (several ranks on one GPU)
+            int count = 0;
+            AMALGAM_CUDA_CHECK(cudaGetDeviceCount(&count));
+            AMALGAM_CUDA_CHECK(cudaSetDevice(opt.device % std::max(count, 1)));
+        }
         nk = opt.fast_math ? neighborKernelsFast() : neighborKernelsPrecise();
         if (opt.use_graph) opt.time_stages = false;
         continuity = cfg.sph.density == DensityMethod::Continuity;
@@ -1150,9 +1155,6 @@ void CudaFluidStepper::upload(const Particles& p, const GhostPlan& plan, GhostEx
     const std::size_t P = plan.send_begin.empty() ? 0 : plan.send_begin.size() - 1;
     if (P == 0 || plan.recv_begin.size() != P + 1 || plan.recv_begin[P] != p.n_ghost || !exchange)
         throw std::invalid_argument("CudaFluidStepper::upload: the ghost plan does not match the particles");
-    if (s.solids)
-        throw std::invalid_argument("CudaFluidStepper::upload: solid decks run on one rank on the GPU so far (the "
-                                    "stress group has no device ghost refresh yet)");
     const std::size_t self = static_cast<std::size_t>(plan.self);
     if (plan.send_begin[self + 1] - plan.send_begin[self] != plan.recv_begin[self + 1] - plan.recv_begin[self])
         throw std::invalid_argument("CudaFluidStepper::upload: the plan's own images do not match");
@@ -1204,9 +1206,12 @@ void CudaFluidStepper::upload(const Particles& p, const GhostPlan& plan, GhostEx
             rcnt[g] = static_cast<std::uint32_t>(plan.recv_begin[r + 1] - plan.recv_begin[r]);
         }
     }
+    // on the stepper's stream (non-blocking: a plain cudaMemcpy would not order it), then wait
+    // before the host vectors go away
     auto put = [&](std::uint32_t* dst, const std::vector<std::uint32_t>& v) {
         if (!v.empty())
-            AMALGAM_CUDA_CHECK(cudaMemcpy(dst, v.data(), v.size() * sizeof(std::uint32_t), cudaMemcpyHostToDevice));
+            AMALGAM_CUDA_CHECK(cudaMemcpyAsync(dst, v.data(), v.size() * sizeof(std::uint32_t), cudaMemcpyHostToDevice,
+                                               s.stream));
     };
     put(s.home, home);
     put(s.where, home);
@@ -1214,7 +1219,8 @@ void CudaFluidStepper::upload(const Particles& p, const GhostPlan& plan, GhostEx
     put(s.send_base, sbase);
     put(s.send_cnt, scnt);
     if (ne > 0)
-        AMALGAM_CUDA_CHECK(cudaMemcpy(s.send_shift, plan.send_shift.data(), ne, cudaMemcpyHostToDevice));
+        AMALGAM_CUDA_CHECK(cudaMemcpyAsync(s.send_shift, plan.send_shift.data(), ne, cudaMemcpyHostToDevice, s.stream));
+    AMALGAM_CUDA_CHECK(cudaStreamSynchronize(s.stream));
     put(s.recv_base, rbase);
     put(s.recv_cnt, rcnt);
 }
@@ -1233,6 +1239,7 @@ void CudaFluidStepper::uploadSlots(const Particles& p) {
     }
     const std::size_t n = p.n_owned + p.n_ghost;
     AMALGAM_CUDA_CHECK(cudaStreamSynchronize(s.stream));
+    s.invalidateGraph(); // a graph captured for another particle count must not replay
     if (n > s.cap || s.cap == 0) s.allocate(std::max<std::size_t>(n, 1));
     s.n = n;
     s.n_owned = n;

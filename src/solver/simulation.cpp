@@ -160,9 +160,9 @@ void Simulation::uploadToGpu() {
     gpu_amax_ = std::sqrt(comm_.max(m.amax2));
 }
 
-void Simulation::redistributeGpu() {
+void Simulation::redistributeGpu(real skin) {
     gpu_->download(p_);
-    redistributeWith(skin_);
+    redistributeWith(skin);
     uploadToGpu();
     host_fresh_ = true;
 }
@@ -188,7 +188,10 @@ void Simulation::stepGpu() {
         const double bound = dt * (gpu_vmax_ + 0.5 * dt * gpu_amax_);
         if (gpu_disp_ + bound > 0.5 * double(skin_used_)) {
             const double t0 = now();
-            redistributeGpu();
+            redistributeGpu(skin_);
+            // a step longer than half the skin (not seen with CFL-limited steps): widen the
+            // halo, as the CPU step does
+            if (bound > 0.5 * double(skin_used_)) redistributeGpu(real(2.5 * bound));
             t_.domain += now() - t0;
         }
         gpu_disp_ += bound;
@@ -543,7 +546,9 @@ void Simulation::check(const char* where) {
 }
 
 void Simulation::fail(const std::string& msg) {
-    const bool have_backup = backup_.size() > 0 && steps_this_run_ > 0;
+    // collective: a rank that owns no particle has an empty backup but must still take part in
+    // the checkpoint the others write
+    const bool have_backup = comm_.allTrue(steps_this_run_ > 0) && comm_.sum(static_cast<std::int64_t>(backup_.size())) > 0;
     std::fflush(stdout);
     if (!msg.empty())
         std::fprintf(stderr, "amalgam: run stopped at step %ld, t = %.6g s (rank %d): %s\n", st_.step, st_.time,

@@ -99,7 +99,8 @@ TEST_CASE("GPU validation: 2D dam break front against Martin & Moyce, as on the 
     CHECK(rms[1] <= 0.10);
     CHECK(std::abs(rms[1] - rms[0]) <= 0.005);
     CHECK(dz <= 0.5);
-    CHECK(steps[0] == steps[1]);
+    // dt follows v_max, which the two paths' rounding differences reach over thousands of steps
+    CHECK(std::abs(steps[0] - steps[1]) <= 2);
 }
 
 TEST_CASE("GPU validation: SPHERIC Test 2 water height H4 and surge front, as on the CPU",

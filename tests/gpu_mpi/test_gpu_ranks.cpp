@@ -9,6 +9,8 @@
 
 #include <amalgam/solver/simulation.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 using namespace amalgam;
@@ -108,10 +110,22 @@ TEST_CASE("GPU with periodic axes matches the CPU on the same deck", "[mpi][gpu]
     bool ok = true;
     if (world.rank() == 0) {
         const Diff d = compare(cpu, gpu);
+        // positions as minimum images: the two runs may wrap a particle across a periodic face
+        // at different steps (each wraps when it migrates)
+        const double L = 0.4;
+        double dpos = d.same_ids ? 0 : HUGE_VAL;
+        if (d.same_ids)
+            for (const char* c : {"x", "y", "z"})
+                for (std::size_t k = 0; k < cpu.size(); ++k) {
+                    double e = std::abs(cpu.field(c)[k] - gpu.field(c)[k]);
+                    e = std::min(e, std::abs(e - L));
+                    dpos = std::max(dpos, e);
+                }
         const double tol = AMALGAM_DOUBLE_PRECISION ? 1e-10 : 1e-4; // of the 0.4 m box, after ~40 steps
-        std::printf("GPURANKS periodic shear, %d GPU ranks vs 1 CPU rank: %zu particles, %ld steps (cpu %ld): %s\n",
-                    world.size(), gpu.size(), sim.state().step, steps_cpu, d.text().c_str());
-        ok = d.same_ids && d.max_pos <= tol * 0.4 && sim.state().step == steps_cpu;
+        std::printf("GPURANKS periodic shear, %d GPU ranks vs 1 CPU rank: %zu particles, %ld steps (cpu %ld), max "
+                    "position difference (minimum image) %.3e m: %s\n",
+                    world.size(), gpu.size(), sim.state().step, steps_cpu, dpos, d.text().c_str());
+        ok = d.same_ids && dpos <= tol * L && sim.state().step == steps_cpu;
     }
     MPI_CHECK(rootSays(ok));
 }

@@ -190,7 +190,8 @@ public:
     void computeSolidCorrection(); //!< stage 2a: B of solids, Shepard wall stress
     void computeSolidForces();     //!< stage 2b: the fused pass (a, drho of all; ds, lambda of solids)
     void computeSolidCorrect(double dt); //!< stage 3, after finalKick(dt): s, p, eps_p, yielded
-    //! The half-step density of the last kickDrift (device order), as Simulation's rhoh.
+    //! The half-step density of the last kickDrift (device order), as Simulation's rhoh: every
+    //! slot, ghosts included (unlike download(), which keeps the owned ones).
     void downloadHalfStepDensity(std::vector<real>& rho_half) const;
 
     //! Run-time check over owned particles (synchronises).

@@ -196,7 +196,7 @@ private:
     void stepGpu();
     bool gpuHalo() const;                         //!< ghosts on the device: several ranks or periodic axes
     void uploadToGpu();                           //!< p_ (with its ghosts and plan on several ranks) to the device
-    void redistributeGpu();                       //!< download, migrate + rebuild ghosts on the host, upload
+    void redistributeGpu(real skin);              //!< download, migrate + rebuild ghosts (halo skin) on the host, upload
     void syncFromGpu();                           //!< download into p_ (and keep it as the backup)
     std::vector<real> vhx_, vhy_, vhz_, rhoh_; //!< half-step velocity and density (scratch)
     std::vector<real> xref_, yref_, zref_;     //!< owned positions at the last ghost rebuild
