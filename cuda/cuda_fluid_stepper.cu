@@ -980,6 +980,18 @@ struct CudaFluidStepper::Impl {
         return F;
     }
 
+    // Copies entries [0, count) of a halo buffer (nf reals each) between host and device,
+    // except this rank's own periodic images [self_at, self_at + self_count): MPI never touches
+    // them, they are copied device to device.
+    void copyAroundSelf(real* dst, const real* src, std::size_t count, std::size_t self_at, std::size_t nf,
+                        cudaMemcpyKind kind) {
+        const std::size_t a = std::min(self_at, count), b = std::min(self_at + self_count, count);
+        if (a > 0) AMALGAM_CUDA_CHECK(cudaMemcpyAsync(dst, src, a * nf * sizeof(real), kind, stream));
+        if (count > b)
+            AMALGAM_CUDA_CHECK(
+                cudaMemcpyAsync(dst + b * nf, src + b * nf, (count - b) * nf * sizeof(real), kind, stream));
+    }
+
     // One ghost refresh of `groups` (the real fields the next stage's neighbour sums read):
     // pack on the device, through pinned host memory (or device memory with a CUDA-aware
     // MPI) to the exchange, unpack into the ghost slots. Synchronises the stream.
@@ -997,16 +1009,13 @@ struct CudaFluidStepper::Impl {
                     d_send);
                 AMALGAM_CUDA_LAUNCHED("halo pack");
             }
-            if (!opt.device_mpi && n_send > 0)
-                AMALGAM_CUDA_CHECK(cudaMemcpyAsync(h_send, d_send, n_send * nf * sizeof(real), cudaMemcpyDeviceToHost,
-                                                   stream));
+            if (!opt.device_mpi) copyAroundSelf(h_send, d_send, n_send, self_send, nf, cudaMemcpyDeviceToHost);
         }
         AMALGAM_CUDA_CHECK(cudaStreamSynchronize(stream));
         if (opt.device_mpi) exchange(d_send, d_recv, nf * sizeof(real));
         else exchange(h_send, h_recv, nf * sizeof(real));
         Scope t(*this, kHalo);
-        if (!opt.device_mpi && ng > 0)
-            AMALGAM_CUDA_CHECK(cudaMemcpyAsync(d_recv, h_recv, ng * nf * sizeof(real), cudaMemcpyHostToDevice, stream));
+        if (!opt.device_mpi) copyAroundSelf(d_recv, h_recv, ng, self_recv, nf, cudaMemcpyHostToDevice);
         // this rank's own periodic images: its send block is its receive block (same count,
         // same layout), copied on the device after the exchange, which leaves it alone
         if (self_count > 0)
