@@ -1168,9 +1168,7 @@ void CudaFluidStepper::upload(const Particles& p, const GhostPlan& plan, GhostEx
     if (plan.send_begin[self + 1] - plan.send_begin[self] != plan.recv_begin[self + 1] - plan.recv_begin[self])
         throw std::invalid_argument("CudaFluidStepper::upload: the plan's own images do not match");
     if (plan.shifts.size() > 27) throw std::invalid_argument("CudaFluidStepper::upload: more than 27 periodic shifts");
-    uploadSlots(p);
-    AMALGAM_CUDA_CHECK(cudaStreamSynchronize(s.stream));
-    s.freeGhostStorage();
+    uploadSlots(p); // frees the previous plan's storage
     const std::size_t n = s.n, ne = plan.send_slot.size(), ng = p.n_ghost;
     s.n_owned = p.n_owned;
     s.n_send = ne;

@@ -58,26 +58,14 @@ bool Communicator::allTrue(bool v) const {
 void Communicator::barrier() const { MPI_Barrier(impl_->comm); }
 double Communicator::wallTime() const { return MPI_Wtime(); }
 
-namespace {
-MPI_Comm nodeComm(MPI_Comm c) {
+Communicator::NodePlace Communicator::nodePlace() const {
     MPI_Comm node;
-    MPI_Comm_split_type(c, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
-    return node;
-}
-} // namespace
-int Communicator::nodeRank() const {
-    MPI_Comm node = nodeComm(impl_->comm);
-    int r = 0;
-    MPI_Comm_rank(node, &r);
+    MPI_Comm_split_type(impl_->comm, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+    NodePlace w;
+    MPI_Comm_rank(node, &w.rank);
+    MPI_Comm_size(node, &w.size);
     MPI_Comm_free(&node);
-    return r;
-}
-int Communicator::nodeSize() const {
-    MPI_Comm node = nodeComm(impl_->comm);
-    int s = 1;
-    MPI_Comm_size(node, &s);
-    MPI_Comm_free(&node);
-    return s;
+    return w;
 }
 bool Communicator::cudaAwareMpi() {
 #if defined(MPIX_CUDA_AWARE_SUPPORT) && MPIX_CUDA_AWARE_SUPPORT

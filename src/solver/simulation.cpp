@@ -123,7 +123,8 @@ std::string Simulation::useCuda() {
 void Simulation::startGpu() {
     gpu::StepperOptions opt;
     // ranks of a node share its GPUs round-robin (several ranks on one GPU work too)
-    opt.device = comm_.nodeRank();
+    const Communicator::NodePlace node = comm_.nodePlace();
+    opt.device = node.rank;
     opt.device_mpi = comm_.size() > 1 && Communicator::cudaAwareMpi();
     opt.grid_margin = grid_margin_; // periodic images have cells of their own, as on the CPU
     gpu_ = std::make_unique<gpu::CudaFluidStepper>(cfg_, fp_, opt);
@@ -132,7 +133,7 @@ void Simulation::startGpu() {
     if (comm_.isRoot()) {
         std::printf("amalgam: running on %s", gpu::cudaDeviceDescription().c_str());
         if (comm_.size() > 1)
-            std::printf(", %d ranks, %d per node; ghost refresh through %s", comm_.size(), comm_.nodeSize(),
+            std::printf(", %d ranks, %d per node; ghost refresh through %s", comm_.size(), node.size,
                         opt.device_mpi ? "device buffers (CUDA-aware MPI)" : "pinned host buffers (MPI not CUDA-aware)");
         std::printf("\n");
     }
@@ -176,12 +177,23 @@ void Simulation::syncFromGpu() {
     st_backup_ = st_;
 }
 
+Simulation::StepMarks Simulation::stepMarks() const {
+    const DomainStats& d = dom_->stats();
+    return StepMarks{now(), d.time + t_.reduce, d.time_refresh, d.bytes_sent, d.bytes_refresh};
+}
+
+void Simulation::accumulateStep(const StepMarks& m) {
+    const DomainStats& d = dom_->stats();
+    step_time_ += now() - m.wall;
+    step_comm_ += d.time + t_.reduce - m.comm;
+    step_refresh_ += d.time_refresh - m.refresh;
+    step_bytes_ += d.bytes_sent - m.bytes;
+    step_rbytes_ += d.bytes_refresh - m.refresh_bytes;
+}
+
 void Simulation::stepGpu() {
     const double dt = st_.dt;
-    const double step_t0 = now();
-    const double comm_t0 = dom_->stats().time + t_.reduce;
-    const double refresh_t0 = dom_->stats().time_refresh;
-    const double bytes0 = dom_->stats().bytes_sent, rbytes0 = dom_->stats().bytes_refresh;
+    const StepMarks marks = stepMarks();
     if (gpuHalo()) {
         // no particle moves farther than dt |v + dt/2 a| in a step: rebuild the halo before the
         // sum of these bounds since the last rebuild exceeds half the skin
@@ -247,11 +259,7 @@ void Simulation::stepGpu() {
         t_.reduce += now() - r0;
     }
     const double dt_new = timeStepFromMaxima(cfg_, fp_, c_signal_, gpu_vmax_, gpu_amax_, lim);
-    step_time_ += now() - step_t0;
-    step_comm_ += dom_->stats().time + t_.reduce - comm_t0;
-    step_refresh_ += dom_->stats().time_refresh - refresh_t0;
-    step_bytes_ += dom_->stats().bytes_sent - bytes0;
-    step_rbytes_ += dom_->stats().bytes_refresh - rbytes0;
+    accumulateStep(marks);
     if (st_.dt_first <= 0) st_.dt_first = dt_new;
     if (dt_new < cfg_.checks.min_dt_ratio * st_.dt_first) {
         std::ostringstream o;
@@ -548,7 +556,7 @@ void Simulation::check(const char* where) {
 void Simulation::fail(const std::string& msg) {
     // collective: a rank that owns no particle has an empty backup but must still take part in
     // the checkpoint the others write
-    const bool have_backup = comm_.allTrue(steps_this_run_ > 0) && comm_.sum(static_cast<std::int64_t>(backup_.size())) > 0;
+    const bool have_backup = steps_this_run_ > 0 && comm_.sum(static_cast<std::int64_t>(backup_.size())) > 0;
     std::fflush(stdout);
     if (!msg.empty())
         std::fprintf(stderr, "amalgam: run stopped at step %ld, t = %.6g s (rank %d): %s\n", st_.step, st_.time,
@@ -582,10 +590,7 @@ void Simulation::step() {
         stepGpu();
         return;
     }
-    const double step_t0 = now();
-    const double comm_t0 = dom_->stats().time + t_.reduce;
-    const double refresh_t0 = dom_->stats().time_refresh;
-    const double bytes0 = dom_->stats().bytes_sent, rbytes0 = dom_->stats().bytes_refresh;
+    const StepMarks marks = stepMarks();
     const double dt = st_.dt;
     const real hdt = real(0.5) * dt;
     const bool continuity = cfg_.sph.density == DensityMethod::Continuity;
@@ -685,11 +690,7 @@ void Simulation::step() {
     }
     st_.dt = dt_new;
     limiter_ = lim;
-    step_time_ += now() - step_t0;
-    step_comm_ += dom_->stats().time + t_.reduce - comm_t0;
-    step_refresh_ += dom_->stats().time_refresh - refresh_t0;
-    step_bytes_ += dom_->stats().bytes_sent - bytes0;
-    step_rbytes_ += dom_->stats().bytes_refresh - rbytes0;
+    accumulateStep(marks);
 }
 
 ParallelSummary Simulation::parallelSummary() const {

@@ -221,16 +221,20 @@ TEST_CASE("solid stages: uniform straining of a block gives the Hooke stress rat
 }
 
 TEST_CASE("solid stages: a rigid rotation only rotates the stress (Jaumann), also at the surface", "[solid][stages]") {
-    Block B(3, 9, "preset: elastic_jelly");
     const double w = 3.0; // v = w e_z x r
     const SymTensor3 s0{400, 150, -60, -100, 80, -300};
-    for (std::size_t k = 0; k < B.p.n_owned; ++k) {
-        B.p.vx[k] = -w * B.p.y[k];
-        B.p.vy[k] = w * B.p.x[k];
-        B.setS(k, s0);
-    }
-    B.stages.predict(B.p, B.F, nullptr, 0);
-    B.forces();
+    // a block spinning rigidly with the stress s0 everywhere, its rates evaluated
+    auto spin = [&](Block& b) {
+        for (std::size_t k = 0; k < b.p.n_owned; ++k) {
+            b.p.vx[k] = -w * b.p.y[k];
+            b.p.vy[k] = w * b.p.x[k];
+            b.setS(k, s0);
+        }
+        b.stages.predict(b.p, b.F, nullptr, 0);
+        b.forces();
+    };
+    Block B(3, 9, "preset: elastic_jelly");
+    spin(B);
     Mat3 W{};
     W(0, 1) = -w; W(1, 0) = w;
     const SymTensor3 jaumann = solid::jaumannTerm(W, s0);
@@ -243,13 +247,7 @@ TEST_CASE("solid stages: a rigid rotation only rotates the stress (Jaumann), als
     CHECK(std::abs(solid::ddot(s0, jaumann)) < 1e-12 * solid::symNorm(s0) * solid::symNorm(jaumann));
     // the plain sums see a spurious strain rate at the surface (what spins a cube apart)
     Block P(3, 9, "preset: elastic_jelly, kernel_correction: false");
-    for (std::size_t k = 0; k < P.p.n_owned; ++k) {
-        P.p.vx[k] = -w * P.p.y[k];
-        P.p.vy[k] = w * P.p.x[k];
-        P.setS(k, s0);
-    }
-    P.stages.predict(P.p, P.F, nullptr, 0);
-    P.forces();
+    spin(P);
     const solid::SolidParams& prm = P.stages.params().mat[0];
     double worst = 0;
     for (std::size_t i = 0; i < P.p.n_owned; ++i)

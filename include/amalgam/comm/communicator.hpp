@@ -42,9 +42,11 @@ public:
     bool allTrue(bool v) const;
     void barrier() const;
     //! This rank's index among the ranks of its node (shared-memory host), and their number:
-    //! ranks that share a node share its GPUs (device = nodeRank() % devices).
-    int nodeRank() const;
-    int nodeSize() const;
+    //! ranks that share a node share its GPUs (device = rank % devices). Collective.
+    struct NodePlace {
+        int rank{0}, size{1};
+    };
+    NodePlace nodePlace() const;
     //! True when the MPI library reports at run time that it accepts CUDA device buffers
     //! (Open MPI's MPIX_Query_cuda_support); false when it says no or cannot say.
     static bool cudaAwareMpi();

@@ -194,6 +194,12 @@ private:
     real grid_margin_{0};                        //!< the cell grid's margin beyond the domain
     void startGpu();                              //!< upload p_ and take over the steps
     void stepGpu();
+    //! Wall time and communication counters at the start of a step (the progress line's shares).
+    struct StepMarks {
+        double wall, comm, refresh, bytes, refresh_bytes;
+    };
+    StepMarks stepMarks() const;
+    void accumulateStep(const StepMarks& m);
     bool gpuHalo() const;                         //!< ghosts on the device: several ranks or periodic axes
     void uploadToGpu();                           //!< p_ (with its ghosts and plan on several ranks) to the device
     void redistributeGpu(real skin);              //!< download, migrate + rebuild ghosts (halo skin) on the host, upload
