@@ -35,6 +35,9 @@ double Communicator::sum(double v) const {
 double Communicator::max(double v) const {
     double r; MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_MAX, impl_->comm); return r;
 }
+void Communicator::maxInPlace(double* v, int n) const {
+    MPI_Allreduce(MPI_IN_PLACE, v, n, MPI_DOUBLE, MPI_MAX, impl_->comm);
+}
 double Communicator::min(double v) const {
     double r; MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_MIN, impl_->comm); return r;
 }

@@ -156,9 +156,14 @@ void Simulation::uploadToGpu() {
     }
     gpu_disp_ = 0;
     // the displacement bound of the next step starts from the uploaded state's maxima
-    const gpu::StepMaxima m = gpu_->maxima();
-    gpu_vmax_ = std::sqrt(comm_.max(m.vmax2));
-    gpu_amax_ = std::sqrt(comm_.max(m.amax2));
+    reduceGpuMaxima(gpu_->maxima());
+}
+
+void Simulation::reduceGpuMaxima(const gpu::StepMaxima& m) {
+    double m2[2] = {m.vmax2, m.amax2};
+    comm_.maxInPlace(m2, 2);
+    gpu_vmax_ = std::sqrt(m2[0]);
+    gpu_amax_ = std::sqrt(m2[1]);
 }
 
 void Simulation::redistributeGpu(real skin) {
@@ -254,8 +259,7 @@ void Simulation::stepGpu() {
     std::string lim;
     {
         const double r0 = now();
-        gpu_vmax_ = std::sqrt(comm_.max(r.maxima.vmax2));
-        gpu_amax_ = std::sqrt(comm_.max(r.maxima.amax2));
+        reduceGpuMaxima(r.maxima);
         t_.reduce += now() - r0;
     }
     const double dt_new = timeStepFromMaxima(cfg_, fp_, c_signal_, gpu_vmax_, gpu_amax_, lim);
@@ -477,8 +481,9 @@ double Simulation::computeTimeStep(std::string& limiter) const {
         vmax2 = std::max(vmax2, v2);
         amax2 = std::max(amax2, a2);
     }
-    const double vmax = std::sqrt(comm_.max(vmax2));
-    const double amax = std::sqrt(comm_.max(amax2));
+    double m2[2] = {vmax2, amax2};
+    comm_.maxInPlace(m2, 2);
+    const double vmax = std::sqrt(m2[0]), amax = std::sqrt(m2[1]);
     // the largest signal speed: max(c0, c_P) over the materials (c_P = sqrt((K + 4G/3)/rho0)
     // of solids; for a fluid-only deck the largest c0); the GPU path uses the same formula
     return timeStepFromMaxima(cfg_, fp_, c_signal_, vmax, amax, limiter);

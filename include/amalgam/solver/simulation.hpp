@@ -35,6 +35,7 @@ namespace amalgam {
 class ParticleWriter;
 namespace gpu {
 class CudaFluidStepper;
+struct StepMaxima;
 }
 
 //! Thrown when a run-time check fails; the last good state has been written.
@@ -200,6 +201,7 @@ private:
     };
     StepMarks stepMarks() const;
     void accumulateStep(const StepMarks& m);
+    void reduceGpuMaxima(const gpu::StepMaxima& m); //!< global v_max, a_max of a GPU step, one reduction
     bool gpuHalo() const;                         //!< ghosts on the device: several ranks or periodic axes
     void uploadToGpu();                           //!< p_ (with its ghosts and plan on several ranks) to the device
     void redistributeGpu(real skin);              //!< download, migrate + rebuild ghosts (halo skin) on the host, upload
