@@ -186,6 +186,12 @@ run:                     # run control
 parallel:                # MPI domain decomposition (one box per rank, recursive coordinate bisection)
   rebalance_factor: 1.1  # recompute the boxes when the largest rank owns more than this times the
                          # mean number of particles per rank. Default 1.1. >= 1
+  wall_cost: 0.15        # work of a wall particle relative to a fluid one, which the boxes balance
+                         # (measured 0.06-0.2: lower it when wall-heavy ranks wait for the others).
+                         # Default 0.15. Allowed: (0, 10]
+  measure_cost: true     # every 50 steps fit the work per particle of each kind from the ranks'
+                         # measured compute times, and rebalance by it (the boxes then depend on
+                         # timings; the results do not). Default true. true | false
 
 checks:                  # safety checks that stop a run going wrong
   max_density_deviation: 0.5   # stop if |rho/rho0 - 1| exceeds this anywhere (solids with tension

@@ -38,6 +38,9 @@ double Communicator::max(double v) const {
 void Communicator::maxInPlace(double* v, int n) const {
     MPI_Allreduce(MPI_IN_PLACE, v, n, MPI_DOUBLE, MPI_MAX, impl_->comm);
 }
+void Communicator::sumInPlace(double* v, int n) const {
+    MPI_Allreduce(MPI_IN_PLACE, v, n, MPI_DOUBLE, MPI_SUM, impl_->comm);
+}
 double Communicator::min(double v) const {
     double r; MPI_Allreduce(&v, &r, 1, MPI_DOUBLE, MPI_MIN, impl_->comm); return r;
 }

@@ -214,7 +214,9 @@ std::string resolvedYaml(const Config& c) {
        << "  stop_file: " << deck::yamlString(c.run.stop_file) << "\n"
        << "  progress_interval: " << formatReal(c.run.progress_interval) << "\n";
     os << "parallel:\n"
-       << "  rebalance_factor: " << formatReal(c.parallel.rebalance_factor) << "\n";
+       << "  rebalance_factor: " << formatReal(c.parallel.rebalance_factor) << "\n"
+       << "  wall_cost: " << formatReal(c.parallel.wall_cost) << "\n"
+       << "  measure_cost: " << deck::boolText(c.parallel.measure_cost) << "\n";
     os << "checks:\n"
        << "  max_density_deviation: " << formatReal(c.checks.max_density_deviation) << "\n"
        << "  min_dt_ratio: " << formatReal(c.checks.min_dt_ratio) << "\n"

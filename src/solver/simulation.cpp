@@ -1,3 +1,4 @@
+#include <amalgam/comm/cost_model.hpp>
 #include <amalgam/fluid/eos.hpp>
 #include <amalgam/gpu/cuda_fluid.hpp>
 #include <amalgam/gpu/time_step.hpp>
@@ -80,7 +81,8 @@ Simulation::Simulation(const Config& cfg, const Communicator& comm) : cfg_(cfg),
     dopt.rebalance_factor = cfg_.parallel.rebalance_factor;
     // balance the work, not the particle count: a wall particle's one neighbour loop costs a
     // small part of a fluid particle's (measured 6-11 % in the 3D dam break, 20 % in 2D)
-    dopt.kind_weight = {1.0, kWallCostWeight, 1.0, 1.0};
+    kind_weight_ = {1.0, double(cfg_.parallel.wall_cost), 1.0, 1.0};
+    dopt.kind_weight = kind_weight_;
     dom_ = std::make_unique<DomainComm>(comm_, dopt);
     writer_ = std::make_unique<ParticleWriter>(cfg_, comm_);
 }
@@ -189,8 +191,11 @@ Simulation::StepMarks Simulation::stepMarks() const {
 
 void Simulation::accumulateStep(const StepMarks& m) {
     const DomainStats& d = dom_->stats();
-    step_time_ += now() - m.wall;
-    step_comm_ += d.time + t_.reduce - m.comm;
+    const double wall = now() - m.wall, comm = d.time + t_.reduce - m.comm;
+    step_time_ += wall;
+    step_comm_ += comm;
+    cost_compute_ += wall - comm;
+    ++cost_steps_;
     step_refresh_ += d.time_refresh - m.refresh;
     step_bytes_ += d.bytes_sent - m.bytes;
     step_rbytes_ += d.bytes_refresh - m.refresh_bytes;
@@ -696,6 +701,41 @@ void Simulation::step() {
     st_.dt = dt_new;
     limiter_ = lim;
     accumulateStep(marks);
+    balanceByMeasuredCost();
+}
+
+void Simulation::balanceByMeasuredCost() {
+    if (!cfg_.parallel.measure_cost || comm_.size() == 1) return;
+    if (steps_this_run_ == 1) { // the first step warms caches and pages: not a sample
+        cost_compute_ = 0;
+        cost_steps_ = 0;
+        return;
+    }
+    if (cost_steps_ < (cost_fits_ == 0 ? 3 : 50)) return; // every rank counts the same steps
+    std::array<double, kCostKinds> n{};
+    for (std::size_t i = 0; i < p_.n_owned; ++i) {
+        const int k = p_.kind[i];
+        if (k >= 0 && k < kCostKinds) n[static_cast<std::size_t>(k)] += 1;
+    }
+    CostSums s;
+    s.add(n, cost_compute_ / static_cast<double>(cost_steps_));
+    comm_.sumInPlace(s.v.data(), CostSums::kSize);
+    cost_compute_ = 0;
+    cost_steps_ = 0;
+    ++cost_fits_;
+    const CostFit f = fitKindCosts(s, kind_weight_);
+    if (!f.ok) return;
+    kind_weight_ = f.weight;
+    dom_->setKindWeights(kind_weight_);
+    // weighed by the fitted work, are the boxes still within the factor? if not, cut anew
+    const double imb = dom_->imbalance(p_);
+    if (imb <= cfg_.parallel.rebalance_factor) return;
+    const long before = dom_->stats().rebalances;
+    redistribute();
+    if (comm_.isRoot() && dom_->stats().rebalances > before)
+        std::printf("amalgam: step %ld: rebalanced by the measured work (max/mean %.2f > %.2f); work per particle "
+                    "relative to fluid: wall %.3g, solid %.3g\n",
+                    st_.step, imb, double(cfg_.parallel.rebalance_factor), kind_weight_[1], kind_weight_[2]);
 }
 
 ParallelSummary Simulation::parallelSummary() const {
@@ -709,7 +749,9 @@ ParallelSummary Simulation::parallelSummary() const {
     s.refresh_share = tsum > 0 ? comm_.sum(step_refresh_) / tsum : 0;
     s.bytes_per_step = comm_.sum(step_bytes_) / steps / s.ranks;
     s.refresh_bytes_per_step = comm_.sum(step_rbytes_) / steps / s.ranks;
-    s.ghosts_per_rank = static_cast<double>(comm_.sum(static_cast<std::int64_t>(p_.n_ghost))) / s.ranks;
+    // on the GPU the ghosts live on the device (the host copy holds the owned particles only)
+    const std::size_t ghosts = gpu_ ? gpu_->size() - gpu_->ownedSize() : p_.n_ghost;
+    s.ghosts_per_rank = static_cast<double>(comm_.sum(static_cast<std::int64_t>(ghosts))) / s.ranks;
     s.redistributions = redistributions_;
     s.rebalances = dom_->stats().rebalances;
     s.step_seconds = comm_.max(step_time_) / steps;

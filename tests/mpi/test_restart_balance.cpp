@@ -105,7 +105,7 @@ parallel: {rebalance_factor: 1.1}
     MPI_CHECK(rigid);
 }
 
-TEST_CASE("deck keys of the decomposition: domain.periodic and parallel.rebalance_factor", "[mpi][deck]") {
+TEST_CASE("deck keys of the decomposition: domain.periodic and parallel.*", "[mpi][deck]") {
     const std::string base = R"(
 domain: {dim: 2, lower: [0, 0], upper: [1, 1]}
 materials: {water: {sound_speed: 20}}
@@ -116,8 +116,14 @@ time: {end: 1}
 )";
     const Config d = loadDeckFromString(base, "base.yaml");
     CHECK(d.parallel.rebalance_factor == Approx(1.1));
+    CHECK(d.parallel.wall_cost == Approx(0.15));
+    CHECK(d.parallel.measure_cost);
     CHECK((!d.domain.periodic[0] && !d.domain.periodic[1] && !d.domain.periodic[2]));
-    const Config c = loadDeckFromString(base, "p.yaml", {"domain.periodic=[true, false]", "parallel.rebalance_factor=1.25"});
+    const Config c = loadDeckFromString(base, "p.yaml",
+                                        {"domain.periodic=[true, false]", "parallel.rebalance_factor=1.25",
+                                         "parallel.wall_cost=0.4", "parallel.measure_cost=false"});
+    CHECK(c.parallel.wall_cost == Approx(0.4));
+    CHECK(!c.parallel.measure_cost);
     CHECK(c.domain.periodic[0]);
     CHECK(!c.domain.periodic[1]);
     CHECK(c.parallel.rebalance_factor == Approx(1.25));
@@ -127,6 +133,8 @@ time: {end: 1}
     const Config back = loadDeckFromString(c.resolved_yaml, "resolved.yaml");
     CHECK(back.domain.periodic == c.domain.periodic);
     CHECK(back.parallel.rebalance_factor == c.parallel.rebalance_factor);
+    CHECK(back.parallel.wall_cost == c.parallel.wall_cost);
+    CHECK(back.parallel.measure_cost == c.parallel.measure_cost);
 
     auto error = [&](const std::vector<std::string>& o) {
         try {
@@ -140,6 +148,8 @@ time: {end: 1}
     CHECK(error({"domain.periodic=[1, 0]"}).find("expected true or false") != std::string::npos);
     CHECK(error({"parallel.rebalance_factor=0.9"}).find("rebalance_factor") != std::string::npos);
     CHECK(error({"parallel.rebalance=1.2"}).find("unknown key 'rebalance'") != std::string::npos);
+    CHECK(error({"parallel.wall_cost=0"}).find("wall_cost") != std::string::npos);
+    CHECK(error({"parallel.measure_cost=1"}).find("expected true or false") != std::string::npos);
     // a periodic extent the lattice does not tile, and one too short for the halo
     CHECK(error({"domain.periodic=[true, false]", "sph.dx=0.03"}).find("whole multiple of sph.dx") !=
           std::string::npos);

@@ -36,6 +36,8 @@ public:
     double min(double v) const;
     //! Element-wise max of v[0..n) over the ranks, in place (one reduction for several maxima).
     void maxInPlace(double* v, int n) const;
+    //! Element-wise sum of v[0..n) over the ranks, in place.
+    void sumInPlace(double* v, int n) const;
     std::int64_t sum(std::int64_t v) const;
     std::int64_t max(std::int64_t v) const;
     //! Exclusive prefix sum (0 on rank 0).

@@ -93,6 +93,8 @@ public:
     const DomainOptions& options() const { return opt_; }
     const Communicator& comm() const { return comm_; }
     void setGhostWidth(real w) { opt_.ghost_width = w; }
+    //! The relative cost of each particle kind that the bisection and imbalance() weigh.
+    void setKindWeights(const std::array<double, 4>& w) { opt_.kind_weight = w; }
 
     // ---- decomposition
     //! Recomputes the boxes by RCB weighted by the owned particles of every rank.

@@ -110,6 +110,15 @@ struct ParallelConfig {
     //! parallel.rebalance_factor: recompute the decomposition when max/mean owned particles
     //! per rank exceeds this (>= 1)
     real rebalance_factor{1.1};
+    //! parallel.wall_cost: the work of one wall (boundary) particle relative to a fluid one, for
+    //! the bisection and the rebalance test (a wall particle runs one neighbour loop that reads
+    //! few fields; measured 0.06-0.2 of a fluid particle, depending on the scene)
+    real wall_cost{0.15};
+    //! parallel.measure_cost: every 50 steps (first after 4), fit the work per particle of each
+    //! kind from the ranks' measured compute times and rebalance when the boxes, weighed by
+    //! it, exceed rebalance_factor (the decomposition then depends on timings; the results do
+    //! not, since neighbour sums run in (cell, id) order on any layout)
+    bool measure_cost{true};
 };
 
 struct ChecksConfig {

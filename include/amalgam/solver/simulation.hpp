@@ -26,6 +26,7 @@
 #include <amalgam/solver/run_state.hpp>
 #include <amalgam/solver/solid_stages.hpp>
 
+#include <array>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -71,13 +72,10 @@ constexpr unsigned kSolidForceGhostReads = kForceGhostReads | kSolidExtraGhostRe
 static_assert(((kIndexGhostReads | kDensityGhostReads | kWallGhostReads | kForceGhostReads) & kGroupStress) == 0,
               "fluid-only stages must not refresh solid fields");
 
-//! Cost of a wall particle relative to a fluid particle, for the load balance.
-constexpr double kWallCostWeight = 0.15;
-
 //! Parallel figures of a run so far (collective to compute).
 struct ParallelSummary {
     int ranks{1};
-    double balance{1};          //!< max/mean work per rank now (walls weighted kWallCostWeight)
+    double balance{1};          //!< max/mean work per rank now (walls weighted parallel.wall_cost)
     double particle_balance{1}; //!< max/mean owned particles per rank now
     double comm_share{0};       //!< time in DomainComm and reductions / step time, mean over ranks
     double refresh_share{0};    //!< of which in ghost refreshes (what overlap could hide at most)
@@ -206,12 +204,18 @@ private:
     void uploadToGpu();                           //!< p_ (with its ghosts and plan on several ranks) to the device
     void redistributeGpu(real skin);              //!< download, migrate + rebuild ghosts (halo skin) on the host, upload
     void syncFromGpu();                           //!< download into p_ (and keep it as the backup)
+    //! parallel.measure_cost: refit the kind weights from the measured compute times and
+    //! rebalance when the boxes, weighed by them, exceed the factor (collective; CPU steps)
+    void balanceByMeasuredCost();
     std::vector<real> vhx_, vhy_, vhz_, rhoh_; //!< half-step velocity and density (scratch)
     std::vector<real> xref_, yref_, zref_;     //!< owned positions at the last ghost rebuild
     real skin_{0}, skin_used_{0};
     double max_disp_{0};
     double step_time_{0}, step_comm_{0}, step_refresh_{0}, step_bytes_{0}, step_rbytes_{0};
     long redistributions_{0};
+    std::array<double, 4> kind_weight_{};       //!< the decomposition's weights (parallel.wall_cost, then fitted)
+    double cost_compute_{0};                    //!< this rank's compute seconds (step minus communication) since the last fit
+    long cost_steps_{0}, cost_fits_{0};
     double balance_{1}, particle_balance_{1};
     StepTimings t_;
     std::string limiter_;
