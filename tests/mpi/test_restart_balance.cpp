@@ -157,3 +157,27 @@ time: {end: 1}
                  "bodies[0].shape.box.upper=[0.1, 1]"})
               .find("twice the halo width") != std::string::npos);
 }
+
+TEST_CASE("the measured-cost balance fits the same weights on every rank", "[mpi][core]") {
+    // the 2D dam break (fluid and walls): after the first fit (step 5) every rank holds the
+    // same fitted kind weights, finite and within the clip range, and the run goes on
+    const Config cfg = loadCase("01_dambreak_2d/dambreak_2d.yaml", "measured_cost", {"sph.dx=0.02"});
+    REQUIRE(cfg.parallel.measure_cost);
+    Communicator comm;
+    Simulation sim(cfg, comm);
+    sim.initialize();
+    const std::array<double, 4> before = sim.domain().options().kind_weight;
+    for (int s = 0; s < 8; ++s) sim.step();
+    const std::array<double, 4> w = sim.domain().options().kind_weight;
+    bool same = true, sane = true;
+    for (std::size_t k = 0; k < w.size(); ++k) {
+        same = same && comm.max(w[k]) == comm.min(w[k]);
+        sane = sane && std::isfinite(w[k]) && w[k] >= 1e-2 && w[k] <= 1e2;
+    }
+    INFO(comm.size() << " ranks: wall weight " << before[1] << " -> " << w[1]);
+    MPI_CHECK(same);
+    MPI_CHECK(sane);
+    MPI_CHECK(w[0] == 1.0);
+    if (comm.size() == 1) MPI_CHECK(w == before); // one rank: nothing to balance, no fit
+    MPI_CHECK(comm.sum(static_cast<std::int64_t>(sim.particles().n_owned)) > 0);
+}
