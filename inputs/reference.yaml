@@ -200,3 +200,6 @@ checks:                  # safety checks that stop a run going wrong
   min_dt_ratio: 1.0e-4   # stop if dt < min_dt_ratio * first dt. Default 1e-4. Allowed: [0, 1)
   min_time_step: 1.0e-8  # refuse (before any particle is made) a deck whose stiffest solid needs an
                          # acoustic time step below this [s]. Default 1e-8. Must be > 0
+  thin_walls: warn       # a wall next to the initial fluid or solid thinner than the kernel support
+                         # needs lets fluid leak through: warn (print where), error (stop before the
+                         # first step) or off. Default warn. warn | error | off

@@ -220,7 +220,12 @@ std::string resolvedYaml(const Config& c) {
     os << "checks:\n"
        << "  max_density_deviation: " << formatReal(c.checks.max_density_deviation) << "\n"
        << "  min_dt_ratio: " << formatReal(c.checks.min_dt_ratio) << "\n"
-       << "  min_time_step: " << formatReal(c.checks.min_time_step) << "\n";
+       << "  min_time_step: " << formatReal(c.checks.min_time_step) << "\n"
+       << "  thin_walls: "
+       << (c.checks.thin_walls == ChecksConfig::ThinWalls::Warn
+               ? "warn"
+               : c.checks.thin_walls == ChecksConfig::ThinWalls::Error ? "error" : "off")
+       << "\n";
     return os.str();
 }
 

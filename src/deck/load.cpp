@@ -840,6 +840,7 @@ Config buildConfig(const Context& ctx, const DNode& root) {
             min_time_step_mark = mv->at();
             cfg.checks.min_time_step = static_cast<real>(readNumber(ctx, *mv, kPositive));
         }
+        cfg.checks.thin_walls = static_cast<ChecksConfig::ThinWalls>(c.choice("thin_walls", {"warn", "error", "off"}, 0));
         c.finish();
     }
 

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 
 namespace amalgam {
@@ -106,6 +107,7 @@ void Simulation::initialize() {
     st_.next_checkpoint = cfg_.checkpoint.interval > 0 ? cfg_.checkpoint.interval : 0;
     evaluate();
     check("initial state");
+    checkWallThickness();
     std::string lim;
     st_.dt = computeTimeStep(lim);
     st_.dt_first = st_.dt;
@@ -702,6 +704,100 @@ void Simulation::step() {
     limiter_ = lim;
     accumulateStep(marks);
     balanceByMeasuredCost();
+}
+
+void Simulation::checkWallThickness() {
+    if (cfg_.checks.thin_walls == ChecksConfig::ThinWalls::Off) return;
+    // For each fluid or solid particle i whose nearest wall particle j lies within the kernel
+    // support, the wall must go on behind j, along x_j - x_i, for every lattice layer whose
+    // distance from i is below the support; a probe point dx further each time must have a
+    // wall particle within 0.9 dx (a lattice site is at most 0.87 dx from any point in 3D).
+    const CellGridView g = cells_.indexView();
+    const real *xs = cells_.sortedX(), *ys = cells_.sortedY(), *zs = cells_.sortedZ();
+    const real support = fp_.kernel.support(), dx = cfg_.sph.dx;
+    const real near2 = real(0.81) * dx * dx;
+    const long n = static_cast<long>(p_.n_owned);
+    long thin = 0;
+    double worst = HUGE_VAL; // the smallest depth found / the depth needed there
+    long worst_i = -1;
+    int worst_have = 0, worst_need = 0;
+    const std::uint32_t none = std::numeric_limits<std::uint32_t>::max();
+#pragma omp parallel
+    {
+        long my_thin = 0, my_i = -1;
+        double my_worst = HUGE_VAL;
+        int my_have = 0, my_need = 0;
+#pragma omp for schedule(static)
+        for (long ii = 0; ii < n; ++ii) {
+            const auto i = static_cast<std::uint32_t>(ii);
+            if (!movesKind(p_.kind[i])) continue;
+            real best = support * support;
+            std::uint32_t jw = none;
+            forEachNeighborAt(g, xs, ys, zs, p_.x[i], p_.y[i], p_.z[i], i, support * support,
+                              [&](std::uint32_t j, const Vec3&, real r2) {
+                                  if (p_.kind[j] == kBoundary && (r2 < best || (r2 == best && j < jw))) {
+                                      best = r2;
+                                      jw = j;
+                                  }
+                              });
+            if (jw == none) continue;
+            const real r = std::sqrt(best);
+            if (r <= 0) continue;
+            // layers behind j closer to i than the support
+            const int need = static_cast<int>(std::ceil((support - r) / dx - real(1e-3))) - 1;
+            if (need <= 0) continue;
+            const Vec3 e{(p_.x[jw] - p_.x[i]) / r, (p_.y[jw] - p_.y[i]) / r, (p_.z[jw] - p_.z[i]) / r};
+            int have = 0;
+            for (int s = 1; s <= need; ++s) {
+                const real px = p_.x[jw] + e.x * (s * dx), py = p_.y[jw] + e.y * (s * dx), pz = p_.z[jw] + e.z * (s * dx);
+                bool hit = false;
+                forEachNeighborAt(g, xs, ys, zs, px, py, pz, none, near2, [&](std::uint32_t j, const Vec3&, real) {
+                    hit = hit || p_.kind[j] == kBoundary;
+                });
+                if (!hit) break;
+                ++have;
+            }
+            if (have >= need) continue;
+            ++my_thin;
+            const double q = double(have + 1) / double(need + 1);
+            if (q < my_worst || (q == my_worst && ii < my_i)) {
+                my_worst = q;
+                my_i = ii;
+                my_have = have + 1;
+                my_need = need + 1;
+            }
+        }
+#pragma omp critical
+        {
+            thin += my_thin;
+            if (my_i >= 0 && (my_worst < worst || (my_worst == worst && my_i < worst_i))) {
+                worst = my_worst;
+                worst_i = my_i;
+                worst_have = my_have;
+                worst_need = my_need;
+            }
+        }
+    }
+    const std::int64_t total = comm_.sum(static_cast<std::int64_t>(thin));
+    if (total == 0) return;
+    // the rank with the thinnest place (lowest rank on a tie) says where
+    const double gworst = comm_.min(worst);
+    const std::int64_t who = -comm_.max(static_cast<std::int64_t>(worst == gworst ? -comm_.rank() : -comm_.size()));
+    const bool error = cfg_.checks.thin_walls == ChecksConfig::ThinWalls::Error;
+    if (comm_.rank() == who) {
+        const auto i = static_cast<std::size_t>(worst_i);
+        std::fprintf(stderr,
+                     "amalgam: %s: %lld fluid/solid particles sit next to walls thinner than the kernel support "
+                     "needs; thinnest at %s, where the wall is %d layer(s) (%.4g m) deep and %d are needed (%.4g m at "
+                     "sph.dx = %g): fluid can leak through it and stop the run as 'left the domain'. Make the walls "
+                     "at least %.4g m thick%s\n",
+                     error ? "error" : "warning", static_cast<long long>(total), posStr(p_, i, cfg_.domain.dim).c_str(),
+                     worst_have, worst_have * double(dx), worst_need, worst_need * double(dx), double(dx),
+                     double(support), error ? " (or set checks.thin_walls: warn)" : " (checks.thin_walls: off silences this)");
+        std::fflush(stderr);
+    }
+    comm_.barrier();
+    if (error) throw InstabilityError("walls thinner than the kernel support (checks.thin_walls: error)");
 }
 
 void Simulation::balanceByMeasuredCost() {

@@ -125,6 +125,9 @@ struct ChecksConfig {
     real max_density_deviation{0.5}; //!< checks.max_density_deviation: stop if |rho/rho0 - 1| exceeds
     real min_dt_ratio{1e-4};         //!< checks.min_dt_ratio: stop if dt < ratio * first dt
     real min_time_step{1e-8};        //!< checks.min_time_step [s]: a deck whose stiffest material needs a smaller step is refused
+    //! checks.thin_walls: what to do when a wall next to the initial fluid or solid is thinner
+    //! than the kernel support needs (fluid then leaks through it): "warn", "error" or "off"
+    enum class ThinWalls { Warn, Error, Off } thin_walls{ThinWalls::Warn};
 };
 
 struct Config {

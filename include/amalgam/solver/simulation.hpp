@@ -207,6 +207,9 @@ private:
     //! parallel.measure_cost: refit the kind weights from the measured compute times and
     //! rebalance when the boxes, weighed by them, exceed the factor (collective; CPU steps)
     void balanceByMeasuredCost();
+    //! checks.thin_walls: walls next to the initial fluid and solids at least as deep as the
+    //! kernel support needs (after evaluate(): cells indexed, ghosts fresh; collective)
+    void checkWallThickness();
     std::vector<real> vhx_, vhy_, vhz_, rhoh_; //!< half-step velocity and density (scratch)
     std::vector<real> xref_, yref_, zref_;     //!< owned positions at the last ghost rebuild
     real skin_{0}, skin_used_{0};

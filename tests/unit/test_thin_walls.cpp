@@ -1,0 +1,74 @@
+// SPDX-License-Identifier: BSD-3-Clause
+// checks.thin_walls: a wall next to the initial fluid thinner than the kernel support needs is
+// found before the first step (error mode stops the run; warn lets it go on); walls of a full
+// support pass.
+#include <amalgam/comm/communicator.hpp>
+#include <amalgam/deck/deck.hpp>
+#include <amalgam/solver/simulation.hpp>
+
+#include <catch2/catch.hpp>
+
+#include <string>
+
+using namespace amalgam;
+
+namespace {
+// a 2D pool, water 0.4 x 0.3 m, walls `t` thick on three sides (h = 2 dx: support 4 dx = 0.08 m)
+std::string pool(const std::string& t, const std::string& mode) {
+    return R"(
+domain: {dim: 2, lower: [-0.2, -0.2], upper: [0.6, 0.5]}
+gravity: [0, -9.81]
+materials: {water: {rest_density: 1000, sound_speed: 20}}
+bodies:
+  - {name: water, kind: fluid, material: water, shape: {box: {lower: [0, 0], upper: [0.4, 0.3]}}, hydrostatic: true, surface: 0.3}
+  - name: walls
+    kind: boundary
+    material: water
+    shape: {difference: [{box: {lower: [-)" + t + ", -" + t + "], upper: [0." + std::string(t == "0.02" ? "42" : "48") +
+           R"(, 0.4]}}, {box: {lower: [0, 0], upper: [0.4, 0.45]}}]}
+sph: {dx: 0.02, h_factor: 2.0, kernel: wendland_c2}
+time: {end: 0.01, output_interval: 0}
+checks: {thin_walls: )" + mode + R"(}
+output: {dir: thin_walls_out}
+)";
+}
+Config load(const std::string& text) { return loadDeckFromString(text, "thin_walls.yaml"); }
+} // namespace
+
+TEST_CASE("walls thinner than the kernel support stop the run before the first step (checks.thin_walls)",
+          "[stability]") {
+    Communicator comm;
+    {
+        // one layer (0.02 m): water would leak through
+        Simulation sim(load(pool("0.02", "error")), comm);
+        CHECK_THROWS_AS(sim.initialize(), InstabilityError);
+    }
+    {
+        // the same in warn mode: the run starts
+        Simulation sim(load(pool("0.02", "warn")), comm);
+        CHECK_NOTHROW(sim.initialize());
+    }
+    {
+        // four layers (0.08 m, one support): no complaint even in error mode
+        Simulation sim(load(pool("0.08", "error")), comm);
+        CHECK_NOTHROW(sim.initialize());
+        CHECK_NOTHROW(sim.step());
+    }
+}
+
+TEST_CASE("checks.thin_walls accepts warn, error and off and nothing else", "[deck]") {
+    CHECK(load(pool("0.08", "off")).checks.thin_walls == ChecksConfig::ThinWalls::Off);
+    CHECK(load(pool("0.08", "warn")).checks.thin_walls == ChecksConfig::ThinWalls::Warn);
+    const Config c = load(pool("0.08", "error"));
+    CHECK(c.checks.thin_walls == ChecksConfig::ThinWalls::Error);
+    CHECK(c.resolved_yaml.find("thin_walls: error") != std::string::npos);
+    CHECK(load(c.resolved_yaml).checks.thin_walls == ChecksConfig::ThinWalls::Error);
+    try {
+        load(pool("0.08", "loud"));
+        FAIL("a bad value was accepted");
+    } catch (const DeckError& e) {
+        const std::string m = e.what();
+        CHECK(m.find("thin_walls") != std::string::npos);
+        CHECK(m.find("warn") != std::string::npos);
+    }
+}
