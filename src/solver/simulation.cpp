@@ -32,10 +32,12 @@ std::string fmtDuration(double s) {
 }
 
 std::string posStr(const Particles& p, std::size_t i, int dim) {
+    // 6 digits; lattice rounding of zero (1e-17) printed as 0
+    auto c = [](real v) { return std::abs(double(v)) < 1e-12 ? 0.0 : double(v); };
     std::ostringstream o;
     o.precision(6);
-    o << "(" << p.x[i] << ", " << p.y[i];
-    if (dim == 3) o << ", " << p.z[i];
+    o << "(" << c(p.x[i]) << ", " << c(p.y[i]);
+    if (dim == 3) o << ", " << c(p.z[i]);
     o << ")";
     return o.str();
 }
