@@ -40,8 +40,8 @@ constexpr double kTol = AMALGAM_DOUBLE_PRECISION ? 1e-12 : 1e-5;
 //! Bound for one stage on the same inputs. Double: kTol. Single: 1e-4, larger than the issue's
 //! 1e-5 because Tait's equation amplifies one rounding of the density (6e-8) by rho0 c0^2 /
 //! max|p|, which is about 90 in the 3D SPHERIC scene, to 5e-6 of max|p|; the forces add their own
-//! roundings. Measured on an H100: up to 3.5e-5. fast_math (single only: intrinsics, flushed
-//! denormals): 1e-2, measured up to 2e-3.
+//! roundings. Measured on an H100: up to 1.7e-5. fast_math (single only: intrinsics, flushed
+//! denormals): 1e-2, measured up to 1.8e-3.
 inline double stageTol(bool fast = false) {
     if (AMALGAM_DOUBLE_PRECISION) return kTol;
     return fast ? 1e-2 : 1e-4;
