@@ -203,3 +203,6 @@ checks:                  # safety checks that stop a run going wrong
   thin_walls: warn       # a wall next to the initial fluid or solid thinner than the kernel support
                          # needs lets fluid leak through: warn (print where), error (stop before the
                          # first step) or off. Default warn. warn | error | off
+  gpu_backup_interval: 200  # on the GPU, copy the state to the host every this many steps (and at
+                         # outputs), so a failing run keeps a state at most this old as its last
+                         # good state (0: outputs only). Default 200. Whole number >= 0

@@ -225,7 +225,8 @@ std::string resolvedYaml(const Config& c) {
        << (c.checks.thin_walls == ChecksConfig::ThinWalls::Warn
                ? "warn"
                : c.checks.thin_walls == ChecksConfig::ThinWalls::Error ? "error" : "off")
-       << "\n";
+       << "\n"
+       << "  gpu_backup_interval: " << c.checks.gpu_backup_interval << "\n";
     return os.str();
 }
 

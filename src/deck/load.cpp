@@ -841,6 +841,7 @@ Config buildConfig(const Context& ctx, const DNode& root) {
             cfg.checks.min_time_step = static_cast<real>(readNumber(ctx, *mv, kPositive));
         }
         cfg.checks.thin_walls = static_cast<ChecksConfig::ThinWalls>(c.choice("thin_walls", {"warn", "error", "off"}, 0));
+        if (auto gv = c.get("gpu_backup_interval")) cfg.checks.gpu_backup_interval = readInteger(ctx, *gv, kNonNegative);
         c.finish();
     }
 

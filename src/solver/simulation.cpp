@@ -136,6 +136,9 @@ void Simulation::startGpu() {
     gpu_ = std::make_unique<gpu::CudaFluidStepper>(cfg_, fp_, opt);
     uploadToGpu();
     host_fresh_ = true;
+    // the checked state the GPU starts from is the first last good state
+    backup_ = p_;
+    st_backup_ = st_;
     if (comm_.isRoot()) {
         std::printf("amalgam: running on %s", gpu::cudaDeviceDescription().c_str());
         if (comm_.size() > 1)
@@ -261,7 +264,10 @@ void Simulation::stepGpu() {
             o << "density of particle id " << bad.id << where << " is "
               << (i < now_p.n_owned ? now_p.rho[i] : real(0)) << " kg/m^3 (limit checks.max_density_deviation = "
               << cfg_.checks.max_density_deviation << ")";
-        o << " [GPU run: the last good state kept is the last output or checkpoint]";
+        o << " [GPU run: the last good state kept is the last copy to the host, made at outputs and checkpoints";
+        if (cfg_.checks.gpu_backup_interval > 0)
+            o << " and every checks.gpu_backup_interval = " << cfg_.checks.gpu_backup_interval << " steps";
+        o << "]";
         host_fresh_ = true; // fail() writes the host copy, not the device state
         fail(o.str());
     }
@@ -283,6 +289,9 @@ void Simulation::stepGpu() {
     }
     st_.dt = dt_new;
     limiter_ = lim;
+    // the last good state on the host (syncFromGpu keeps the copy as the backup)
+    const long every = cfg_.checks.gpu_backup_interval;
+    if (every > 0 && st_.step % every == 0) syncFromGpu();
 }
 
 void Simulation::restart(const std::string& checkpoint) {

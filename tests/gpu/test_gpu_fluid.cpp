@@ -295,3 +295,32 @@ TEST_CASE("Short GPU run of every mode", "[fluid][gpu][memcheck]") {
             }
     }
 }
+
+TEST_CASE("A failing GPU run keeps a last good state at most checks.gpu_backup_interval steps old", "[fluid][gpu]") {
+    // the time step of the 2D dam break falls below 0.99 of the first one after ~160 steps:
+    // a deterministic failure; the CPU says at which step, the GPU fails at the same one
+    const std::vector<std::string> base = {"checks.min_dt_ratio=0.99", "time.end=0.2", "time.output_interval=0.2"};
+    long fail_step = 0;
+    {
+        std::vector<std::string> o = base;
+        o.push_back("checks.gpu_backup_interval=0");
+        Simulation cpu(deck2d(o), comm());
+        cpu.initialize();
+        CHECK_THROWS_AS(cpu.advance(0.2), InstabilityError);
+        fail_step = cpu.state().step + 1; // the CPU keeps the state before the failing step
+    }
+    REQUIRE(fail_step > 60);
+    for (long every : {50L, 0L}) {
+        std::vector<std::string> o = base;
+        o.push_back("checks.gpu_backup_interval=" + std::to_string(every));
+        Simulation sim(deck2d(o), comm());
+        REQUIRE(sim.useCuda().empty());
+        sim.initialize();
+        CHECK_THROWS_AS(sim.advance(0.2), InstabilityError);
+        // the copy made after step k * every < fail_step (none with 0: the state the GPU started from)
+        const long expect = every > 0 ? (fail_step - 1) / every * every : 0;
+        std::printf("GPUCMP %-44s the CPU fails at step %ld; GPU last good state at step %ld (expected %ld)\n",
+                    ("backup every " + std::to_string(every)).c_str(), fail_step, sim.state().step, expect);
+        CHECK(sim.state().step == expect);
+    }
+}

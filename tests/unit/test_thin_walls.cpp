@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // checks.thin_walls: a wall next to the initial fluid thinner than the kernel support needs is
 // found before the first step (error mode stops the run; warn lets it go on); walls of a full
-// support pass.
+// support pass. And the deck key of the GPU's host backups, checks.gpu_backup_interval.
 #include <amalgam/comm/communicator.hpp>
 #include <amalgam/deck/deck.hpp>
 #include <amalgam/solver/simulation.hpp>
@@ -54,6 +54,15 @@ TEST_CASE("walls thinner than the kernel support stop the run before the first s
         CHECK_NOTHROW(sim.initialize());
         CHECK_NOTHROW(sim.step());
     }
+}
+
+TEST_CASE("checks.gpu_backup_interval: a whole number of steps, 200 by default", "[deck]") {
+    CHECK(load(pool("0.08", "warn")).checks.gpu_backup_interval == 200);
+    const Config c = loadDeckFromString(pool("0.08", "warn"), "b.yaml", {"checks.gpu_backup_interval=25"});
+    CHECK(c.checks.gpu_backup_interval == 25);
+    CHECK(load(c.resolved_yaml).checks.gpu_backup_interval == 25);
+    CHECK_THROWS_AS(loadDeckFromString(pool("0.08", "warn"), "b.yaml", {"checks.gpu_backup_interval=-1"}), DeckError);
+    CHECK_THROWS_AS(loadDeckFromString(pool("0.08", "warn"), "b.yaml", {"checks.gpu_backup_interval=2.5"}), DeckError);
 }
 
 TEST_CASE("checks.thin_walls accepts warn, error and off and nothing else", "[deck]") {

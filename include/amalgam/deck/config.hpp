@@ -128,6 +128,10 @@ struct ChecksConfig {
     //! checks.thin_walls: what to do when a wall next to the initial fluid or solid is thinner
     //! than the kernel support needs (fluid then leaks through it): "warn", "error" or "off"
     enum class ThinWalls { Warn, Error, Off } thin_walls{ThinWalls::Warn};
+    //! checks.gpu_backup_interval: on the GPU, copy the state to the host every this many steps
+    //! (besides outputs and checkpoints), so that a failing run keeps a state at most this many
+    //! steps old as its last good state; 0: only at outputs and checkpoints
+    long gpu_backup_interval{200};
 };
 
 struct Config {
