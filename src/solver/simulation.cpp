@@ -395,13 +395,27 @@ void Simulation::computeWalls() {
     const real *xs = cells_.sortedX(), *ys = cells_.sortedY(), *zs = cells_.sortedZ();
     const real dx = cfg_.sph.dx;
     const real wall_volume = cfg_.domain.dim == 2 ? dx * dx : dx * dx * dx;
+    // dry walls: a wall particle whose neighbour cells hold walls only sums nothing (wallPair
+    // skips walls), so its state is wallFinish of an empty sum; skip its neighbour loop. Cells
+    // holding any other particle (owned or ghost) are "wet"; the result is the same either way
+    const long ncell = static_cast<long>(g.nx) * g.ny * g.nz;
+    wet_cells_.assign(static_cast<std::size_t>(ncell), 0);
+#pragma omp parallel for schedule(static)
+    for (long c = 0; c < ncell; ++c)
+        for (std::uint32_t k = g.cell_start[c]; k < g.cell_end[c]; ++k)
+            if (p_.kind[g.slot[k]] != kBoundary) {
+                wet_cells_[static_cast<std::size_t>(c)] = 1;
+                break;
+            }
+    const std::uint8_t* wet = wet_cells_.data();
 #pragma omp parallel for schedule(static)
     for (long ii = 0; ii < no; ++ii) {
         const auto i = static_cast<std::uint32_t>(ii);
         if (p_.kind[i] != kBoundary) continue;
         WallAccum acc;
-        forEachNeighborAt(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, fp_.support2,
-                          [&](std::uint32_t j, const Vec3& xij, real r2) { wallPair(fp_, V, j, xij, r2, acc); });
+        if (anyNeighborCellFlagged(g, wet, V.x[i], V.y[i], V.z[i]))
+            forEachNeighborAt(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, fp_.support2,
+                              [&](std::uint32_t j, const Vec3& xij, real r2) { wallPair(fp_, V, j, xij, r2, acc); });
         const WallState s = wallFinish(fp_, acc, Vec3{p_.vx[i], p_.vy[i], p_.vz[i]}, Vec3{0, 0, 0}, p_.material[i]);
         p_.p[i] = s.p;
         p_.rho[i] = s.rho;

@@ -63,6 +63,36 @@ struct CellGridView {
     }
 };
 
+//! The block of cells around the cell of (xi, yi, zi) that a neighbour loop visits (the cell and
+//! its neighbours, clamped to the view): x0..x1, y0..y1, z0..z1.
+struct CellBlock {
+    int x0, x1, y0, y1, z0, z1;
+};
+AMALGAM_HD_INLINE CellBlock neighborCells(const CellGridView& g, real xi, real yi, real zi) {
+    int cx, cy, cz;
+    g.cellCoords(xi, yi, zi, cx, cy, cz);
+    CellBlock b;
+    b.z0 = g.dim == 3 ? (cz > 0 ? cz - 1 : 0) : 0;
+    b.z1 = g.dim == 3 ? (cz < g.nz - 1 ? cz + 1 : cz) : 0;
+    b.y0 = cy > 0 ? cy - 1 : 0;
+    b.y1 = cy < g.ny - 1 ? cy + 1 : cy;
+    b.x0 = cx > 0 ? cx - 1 : 0;
+    b.x1 = cx < g.nx - 1 ? cx + 1 : cx;
+    return b;
+}
+
+//! True if a cell of the block around (xi, yi, zi) has a non-zero flag (one byte per cell of
+//! the view): a loop over the neighbours of that point can only meet flagged cells' particles.
+AMALGAM_HD_INLINE bool anyNeighborCellFlagged(const CellGridView& g, const std::uint8_t* flag, real xi, real yi,
+                                              real zi) {
+    const CellBlock b = neighborCells(g, xi, yi, zi);
+    for (int kz = b.z0; kz <= b.z1; ++kz)
+        for (int ky = b.y0; ky <= b.y1; ++ky)
+            for (int kx = b.x0; kx <= b.x1; ++kx)
+                if (flag[g.cellIndex(kx, ky, kz)]) return true;
+    return false;
+}
+
 //! Calls f(j, xij, r2) for every particle slot j != `self` with |xi - x_j|^2 < support2,
 //! where xi = (xi, yi, zi). Neighbour cells are visited in a fixed order (z, y, x from low to
 //! high) and, within a cell, in sorted order. `x, y, z` are the sorted position arrays (the
@@ -71,18 +101,13 @@ template <class F>
 AMALGAM_HD_INLINE void forEachNeighborAt(const CellGridView& g, const real* x, const real* y, const real* z,
                                          real xi, real yi, real zi, std::uint32_t self, real support2,
                                          F&& f) {
-    int cx, cy, cz;
-    g.cellCoords(xi, yi, zi, cx, cy, cz);
-    const int z0 = g.dim == 3 ? (cz > 0 ? cz - 1 : 0) : 0;
-    const int z1 = g.dim == 3 ? (cz < g.nz - 1 ? cz + 1 : cz) : 0;
-    const int y0 = cy > 0 ? cy - 1 : 0, y1 = cy < g.ny - 1 ? cy + 1 : cy;
-    const int x0 = cx > 0 ? cx - 1 : 0, x1 = cx < g.nx - 1 ? cx + 1 : cx;
+    const CellBlock b = neighborCells(g, xi, yi, zi);
     const std::uint32_t* slot = g.slot;
-    for (int kz = z0; kz <= z1; ++kz)
-        for (int ky = y0; ky <= y1; ++ky) {
+    for (int kz = b.z0; kz <= b.z1; ++kz)
+        for (int ky = b.y0; ky <= b.y1; ++ky) {
             // cells x0..x1 of one row are contiguous in sorted order
-            const std::uint32_t begin = g.cell_start[g.cellIndex(x0, ky, kz)];
-            const std::uint32_t end = g.cell_end[g.cellIndex(x1, ky, kz)];
+            const std::uint32_t begin = g.cell_start[g.cellIndex(b.x0, ky, kz)];
+            const std::uint32_t end = g.cell_end[g.cellIndex(b.x1, ky, kz)];
             for (std::uint32_t k = begin; k < end; ++k) {
                 const Vec3 xij{xi - x[k], yi - y[k], zi - z[k]};
                 const real r2 = norm2(xij);
