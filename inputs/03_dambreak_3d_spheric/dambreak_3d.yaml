@@ -2,7 +2,7 @@
 # Tank 3.22 x 1 x 1 m (walls 0.08 m thick: 4 layers at
 # dx = 0.02, one kernel support; open top), water column x in [1.992, 3.22],
 # (at a coarser dx the walls are thinner than the support and water leaks through them:
-# make them 4 dx thick, as tests/gpu_mpi/test_gpu_ranks.cpp does at dx = 0.04)
+# make them 4 dx thick, as tests/gpu/spheric_deck.hpp does; checks.thin_walls warns)
 # full width, 0.55 m deep; box obstacle [0.6635, 0.8245] x [0.2955, 0.6985] x [0, 0.161] m.
 #
 # Shows: the 3D fluid path; used by the benchmarks (Wendland kernel, h = 2 dx so the support

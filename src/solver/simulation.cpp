@@ -69,11 +69,10 @@ Simulation::Simulation(const Config& cfg, const Communicator& comm) : cfg_(cfg),
     c_signal_ = maxSignalSpeed(cfg_);
     const real support = fp_.kernel.support();
     skin_ = skin_used_ = real(0.25) * support; // h/2: ghosts reach 2.5 h
-    bool periodic = false;
-    for (int d = 0; d < cfg_.domain.dim; ++d) periodic = periodic || cfg_.domain.periodic[static_cast<std::size_t>(d)];
+    for (int d = 0; d < cfg_.domain.dim; ++d) periodic_ = periodic_ || cfg_.domain.periodic[static_cast<std::size_t>(d)];
     // periodic images of ghosts lie up to support + skin beyond the domain: keep them in cells
     // of their own (the grid is global and the same on every rank)
-    grid_margin_ = periodic ? 2 * support + skin_ : support;
+    grid_margin_ = periodic_ ? 2 * support + skin_ : support;
     cells_.setGeometry(cfg_.domain.dim, cfg_.domain.lower, cfg_.domain.upper, support, grid_margin_);
     DomainOptions dopt;
     dopt.dim = cfg_.domain.dim;
@@ -148,11 +147,7 @@ void Simulation::startGpu() {
     }
 }
 
-bool Simulation::gpuHalo() const {
-    bool periodic = false;
-    for (int d = 0; d < cfg_.domain.dim; ++d) periodic = periodic || cfg_.domain.periodic[static_cast<std::size_t>(d)];
-    return comm_.size() > 1 || periodic;
-}
+bool Simulation::gpuHalo() const { return comm_.size() > 1 || periodic_; }
 
 void Simulation::uploadToGpu() {
     if (gpuHalo()) {
@@ -785,7 +780,7 @@ void Simulation::checkWallThickness() {
             if (have >= need) continue;
             ++my_thin;
             const double q = double(have + 1) / double(need + 1);
-            if (q < my_worst || (q == my_worst && ii < my_i)) {
+            if (q < my_worst) { // ascending ii: the first of equals stays
                 my_worst = q;
                 my_i = ii;
                 my_have = have + 1;
@@ -807,7 +802,7 @@ void Simulation::checkWallThickness() {
     if (total == 0) return;
     // the rank with the thinnest place (lowest rank on a tie) says where
     const double gworst = comm_.min(worst);
-    const std::int64_t who = -comm_.max(static_cast<std::int64_t>(worst == gworst ? -comm_.rank() : -comm_.size()));
+    const int who = static_cast<int>(comm_.min(worst == gworst ? double(comm_.rank()) : double(comm_.size())));
     const bool error = cfg_.checks.thin_walls == ChecksConfig::ThinWalls::Error;
     if (comm_.rank() == who) {
         const auto i = static_cast<std::size_t>(worst_i);

@@ -1,8 +1,9 @@
 // SPDX-License-Identifier: BSD-3-Clause
 //! \file spheric_deck.hpp
 //! \brief Overrides of inputs/03_dambreak_3d_spheric/dambreak_3d.yaml for a lattice spacing dx
-//! with walls `layers` particles thick (the deck's walls are 0.06 m, 3 layers at its dx = 0.02;
-//! at fine dx they would be 10+ layers, most of them beyond the kernel support of 4 dx).
+//! with walls `layers` particles thick (the deck's walls are 0.08 m, 4 layers at its dx = 0.02;
+//! at fine dx they would be 10+ layers, most of them beyond the kernel support of 4 dx, and at
+//! dx = 0.04 the lattice leaves one layer, through which water leaks).
 //! The tank interior, the water column and the obstacle are the deck's.
 #pragma once
 

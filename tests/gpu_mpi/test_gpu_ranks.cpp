@@ -5,6 +5,7 @@
 // the device and goes through pinned host buffers (or device buffers with a CUDA-aware MPI);
 // migrations and ghost rebuilds go through the host. Neighbour sums visit particles in
 // (cell, global id) order on any layout, so the result is bitwise the one-rank result.
+#include "../gpu/spheric_deck.hpp"
 #include "../mpi/mpi_test_util.hpp"
 
 #include <amalgam/solver/simulation.hpp>
@@ -70,13 +71,9 @@ TEST_CASE("GPU on several ranks: the 2D dam break is bitwise the one-rank GPU ru
 
 TEST_CASE("GPU on several ranks: the SPHERIC 3D dam break is bitwise the one-rank GPU run", "[mpi][gpu][fluid]") {
     // the deck's 0.08 m walls are one kernel support at its dx = 0.02 but half of one at 0.04,
-    // where water leaks through the far wall after 0.13 s (on the CPU too): 0.16 m walls here
-    const Config cfg = loadCase(
-        "03_dambreak_3d_spheric/dambreak_3d.yaml", "gpu_ranks_3d",
-        {"sph.dx=0.04", "domain.lower=[-0.16, -0.16, -0.16]", "domain.upper=[3.38, 1.16, 1.2]",
-         "bodies[1].shape={union: [{difference: [{box: {lower: [-0.16, -0.16, -0.16], upper: [3.38, 1.16, 1.0]}}, "
-         "{box: {lower: [0, 0, 0], upper: [3.22, 1, 1.1]}}]}, "
-         "{box: {lower: [0.6635, 0.2955, 0], upper: [0.8245, 0.6985, 0.161]}}]}"});
+    // where water leaks through the far wall after 0.13 s (on the CPU too): 4 layers here
+    const Config cfg = loadCase("03_dambreak_3d_spheric/dambreak_3d.yaml", "gpu_ranks_3d",
+                                gputest::sphericOverrides(0.04, 4));
     compareRanks(cfg, 0.25, "spheric dx=0.04");
 }
 

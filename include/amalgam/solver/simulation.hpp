@@ -191,6 +191,7 @@ private:
     double gpu_vmax_{0}, gpu_amax_{0};           //!< global fluid maxima after the last GPU step
     double gpu_disp_{0};                         //!< bound on any displacement since the last halo rebuild
     real grid_margin_{0};                        //!< the cell grid's margin beyond the domain
+    bool periodic_{false};                       //!< some axis of the domain is periodic
     void startGpu();                              //!< upload p_ and take over the steps
     void stepGpu();
     //! Wall time and communication counters at the start of a step (the progress line's shares).
