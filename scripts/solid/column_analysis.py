@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Runout and final height of an axisymmetric sand column collapse from amalgam output.
 
-Usage: column_analysis.py OUTPUT_DIR [--r0 0.1] [--h0 0.09] [--dx 0.005]
+Usage: column_analysis.py OUTPUT_DIR [--r0 0.1] [--h0 0.09] [--dx 0.005] [--ends]
 
 Reads OUTPUT_DIR/particles_*.h5 (needs fields v, kind, id; eps_p if written), takes the sand
 (kind 2) and prints, per output: time, kinetic energy / initial potential energy, the front
@@ -28,12 +28,18 @@ def front_radius(x, dx):
     """The deposit's edge: the largest horizontal radius of the particles connected (closer
     than 1.5 dx, transitively) to the particle nearest the axis at the bottom; grains that slid
     off on their own (e.g. to the floor's rim) are not part of the deposit."""
-    from collections import defaultdict, deque
+    from collections import deque
     link = 1.5 * dx
     cell = np.floor(x / link).astype(np.int64)
-    grid = defaultdict(list)
-    for i, c in enumerate(map(tuple, cell)):
-        grid[c].append(i)
+    # particles sorted by cell: the members of a cell are one slice of `order`
+    lo = cell.min(axis=0)
+    c = cell - lo
+    dims = c.max(axis=0) + 3
+    key = (c[:, 0] + 1) + dims[0] * ((c[:, 1] + 1) + dims[1] * (c[:, 2] + 1))
+    order = np.argsort(key, kind="stable")
+    skey = key[order]
+    offs = np.array([ox + dims[0] * (oy + dims[1] * oz) for ox in (-1, 0, 1) for oy in (-1, 0, 1)
+                     for oz in (-1, 0, 1)], dtype=np.int64)
     r = np.hypot(x[:, 0], x[:, 2])
     start = int(np.argmin(r + np.abs(x[:, 1])))
     seen = np.zeros(len(x), bool)
@@ -43,14 +49,17 @@ def front_radius(x, dx):
     while q:
         i = q.popleft()
         rf = max(rf, r[i])
-        c = cell[i]
-        for ox in (-1, 0, 1):
-            for oy in (-1, 0, 1):
-                for oz in (-1, 0, 1):
-                    for j in grid.get((c[0] + ox, c[1] + oy, c[2] + oz), ()):
-                        if not seen[j] and np.sum((x[j] - x[i]) ** 2) < link * link:
-                            seen[j] = True
-                            q.append(j)
+        keys = key[i] + offs
+        a = np.searchsorted(skey, keys, "left")
+        b = np.searchsorted(skey, keys, "right")
+        cand = np.concatenate([order[s:e] for s, e in zip(a, b) if e > s])
+        cand = cand[~seen[cand]]
+        if cand.size == 0:
+            continue
+        d2 = np.sum((x[cand] - x[i]) ** 2, axis=1)
+        new = cand[d2 < link * link]
+        seen[new] = True
+        q.extend(new.tolist())
     return rf
 
 
@@ -60,10 +69,13 @@ def main():
     ap.add_argument("--r0", type=float, default=0.1)
     ap.add_argument("--h0", type=float, default=None, help="initial height (default: from the first output)")
     ap.add_argument("--dx", type=float, default=None, help="spacing (default: from the deck in the file)")
+    ap.add_argument("--ends", action="store_true", help="only the first and the last output")
     args = ap.parse_args()
     files = sorted(glob.glob(os.path.join(args.out, "particles_[0-9]*.h5")))
     if not files:
         sys.exit("no particles_*.h5 in " + args.out)
+    if args.ends:
+        files = [files[0], files[-1]] if len(files) > 1 else files
     g = 9.81
     ep0 = None
     for k, f in enumerate(files):
