@@ -442,7 +442,10 @@ struct CudaFluidStepper::Impl {
     int key_sel{0}, val_sel{0};
     void* cub_temp{nullptr};
     std::size_t cub_bytes{0};
+    PackedFluid packed{}; // LoopMode::CellTasksPacked on a fluid-only deck only
+
     std::uint32_t* cell_start{nullptr}; // ncell + 1
+    std::uint8_t* wet{nullptr};         // ncell: the cell holds a particle that is not a wall
     std::uint32_t* task_count{nullptr}; // ncell + 1
     std::uint32_t* task_offset{nullptr}; // ncell + 1 (last = number of tasks)
     uint2* tasks{nullptr};
@@ -537,6 +540,7 @@ struct CudaFluidStepper::Impl {
         d_check = alloc<DeviceCheck>(2);
         d_dt = alloc<double>(1);
         d_stats = alloc<unsigned long long>(3);
+        wet = alloc<std::uint8_t>(ncell);
         grid.cell_start = cell_start;
         grid.cell_end = cell_start + 1;
     }
@@ -590,12 +594,12 @@ struct CudaFluidStepper::Impl {
     }
 
     void freeParticleStorage() {
-        // keep the grid-sized buffers (the first six allocations)
+        // keep the grid-sized buffers (the first seven allocations)
         AMALGAM_CUDA_CHECK(cudaStreamSynchronize(stream));
-        for (std::size_t k = 6; k < allocations.size(); ++k) AMALGAM_CUDA_CHECK(cudaFree(allocations[k]));
-        allocations.resize(6);
+        for (std::size_t k = 7; k < allocations.size(); ++k) AMALGAM_CUDA_CHECK(cudaFree(allocations[k]));
+        allocations.resize(7);
         allocated = (3 * (std::size_t(ncell) + 1)) * sizeof(std::uint32_t) + 2 * sizeof(DeviceCheck) + sizeof(double) +
-                    3 * sizeof(unsigned long long);
+                    3 * sizeof(unsigned long long) + std::max<std::size_t>(ncell, 1);
     }
 
     void allocate(std::size_t count) {
@@ -628,6 +632,8 @@ struct CudaFluidStepper::Impl {
                                                          static_cast<int>(ncell + 1), stream));
         cub_bytes = std::max(sort_bytes, scan_bytes);
         cub_temp = alloc<unsigned char>(cub_bytes);
+        packed = PackedFluid{};
+        if (usesPacked()) packed = PackedFluid{alloc<Real4>(cap), alloc<Real4>(cap), alloc<PressureKind>(cap)};
         if (solids) {
             for (real*& f : sf) f = alloc<real>(cap);
             yielded = alloc<std::int32_t>(cap);
@@ -685,6 +691,8 @@ struct CudaFluidStepper::Impl {
                               rf[fAZ],
                               rf[fDRHO]};
     }
+    //! The packed copies exist only where the fluid force pass reads them.
+    bool usesPacked() const { return opt.loop == LoopMode::CellTasksPacked && !solids; }
     //! The solid neighbour passes run per particle or over cell tasks (not queued).
     LoopMode solidLoop() const { return opt.loop == LoopMode::PerParticle ? LoopMode::PerParticle : LoopMode::CellTasks; }
     TaskList taskList() const { return TaskList{tasks, task_offset + ncell}; }
@@ -866,7 +874,8 @@ struct CudaFluidStepper::Impl {
             AMALGAM_CUDA_LAUNCHED("eos");
         }
         Scope t(*this, kWalls);
-        const WallOut out{rf[fP], rf[fRHO], rf[fM], rf[fWVX], rf[fWVY], rf[fWVZ], wall_volume};
+        const WallOut out{rf[fP], rf[fRHO], rf[fM], rf[fWVX], rf[fWVY], rf[fWVZ], wall_volume, wet};
+        nk.wetCells(grid, static_cast<const std::int32_t*>(kind), ncell, wet, stream);
         nk.walls(fp, view(), grid, n32(), out, opt.loop, taskList(), stream);
     }
 
@@ -905,7 +914,8 @@ struct CudaFluidStepper::Impl {
         }
         Scope t(*this, kForces);
         const ForceOut out{rf[fAX], rf[fAY], rf[fAZ], rf[fDRHO], cfg.domain.dim, continuity};
-        nk.forces(fp, view(), grid, n32(), out, opt.loop, taskList(), stream);
+        if (usesPacked()) nk.pack(view(), n32(), packed, stream);
+        nk.forces(fp, view(), grid, n32(), out, opt.loop, taskList(), packed, stream);
     }
 
     void kickDrift(const double* dt_dev, double dt) {

@@ -11,6 +11,10 @@
 //!    queue is full, so the expensive pair body runs with (nearly) all lanes active instead of
 //!    the 15% that pass the cut-off per candidate. The candidates, the cut-off test and the
 //!    order of the pairs per particle are those of forEachNeighbor, so the sums are the same.
+//!  - CellTasksPacked (forces only): as CellTasksQueued, and the queued pairs read the neighbour
+//!    from interleaved copies (PackedFluid, filled by packFluid before the pass): x, y, z, m /
+//!    vx, vy, vz, rho / p, kind, material in three 16-byte loads. The same FluidPoint values reach
+//!    fluidPairOf, in the same order.
 //! Included once per variant translation unit, which defines AMALGAM_NEIGHBOR_KERNELS_FACTORY
 //! and AMALGAM_NEIGHBOR_KERNELS_NAME.
 #pragma once
@@ -52,8 +56,9 @@ __device__ __forceinline__ void wallBody(const FluidParams& P, const FluidView& 
                                          std::uint32_t i, const WallOut& out) {
     if (V.kind[i] != kBoundary) return;
     WallAccum acc;
-    forEachNeighbor(g, V.x, V.y, V.z, i, P.support2,
-                    [&](std::uint32_t j, const Vec3& xij, real r2) { wallPair(P, V, j, xij, r2, acc); });
+    if (anyNeighborCellFlagged(g, out.wet, V.x[i], V.y[i], V.z[i]))
+        forEachNeighbor(g, V.x, V.y, V.z, i, P.support2,
+                        [&](std::uint32_t j, const Vec3& xij, real r2) { wallPair(P, V, j, xij, r2, acc); });
     const WallState s = wallFinish(P, acc, Vec3{V.vx[i], V.vy[i], V.vz[i]}, Vec3{0, 0, 0}, V.material[i]);
     out.p[i] = s.p;
     out.rho[i] = s.rho;
@@ -122,6 +127,59 @@ __device__ __forceinline__ void forceBodyQueued(const FluidParams& P, const Flui
     forceStore(P, i, acc, out);
 }
 
+// The neighbour record of slot j from the packed copies (the same values as fluidPoint(V, j));
+// the wall velocity only where a material is viscous (fluidPairOf reads it nowhere else).
+__device__ __forceinline__ FluidPoint packedPoint(const PackedFluid& Q, const FluidView& V, std::uint32_t j,
+                                                  bool viscous, Vec3& xj) {
+    const Real4 a = Q.xm[j];
+    const Real4 b = Q.vr[j];
+    const PressureKind c = Q.pk[j];
+    xj = Vec3{a.x, a.y, a.z};
+    return FluidPoint{Vec3{b.x, b.y, b.z}, b.w, c.p, a.w, c.kind, c.material,
+                      viscous ? Vec3{V.wvx[j], V.wvy[j], V.wvz[j]} : Vec3{0, 0, 0}};
+}
+
+// forceBodyQueued with the pairs read from the packed copies; the candidate scan reads the
+// packed positions (one load per candidate) in forEachNeighborAt's order with its cut-off test.
+__device__ __forceinline__ void forceBodyPacked(const FluidParams& P, const FluidView& V, const CellGridView& g,
+                                                std::uint32_t i, const ForceOut& out, const PackedFluid& Q,
+                                                bool viscous, std::uint32_t (*queue)[32], std::uint32_t lane) {
+    Vec3 xi;
+    const FluidPoint I = packedPoint(Q, V, i, viscous, xi);
+    if (I.kind != kFluid) {
+        forceZero(i, out);
+        return;
+    }
+    FluidAccum acc;
+    int count = 0;
+    auto flush = [&]() {
+        for (int k = 0; k < count; ++k) {
+            const std::uint32_t j = queue[k][lane];
+            Vec3 xj;
+            const FluidPoint J = packedPoint(Q, V, j, viscous, xj);
+            // the same expressions as forEachNeighbor's
+            const Vec3 xij{xi.x - xj.x, xi.y - xj.y, xi.z - xj.z};
+            const real r2 = norm2(xij);
+            fluidPairOf(P, I, J, xij, r2, acc);
+        }
+        count = 0;
+    };
+    const CellBlock b = neighborCells(g, xi.x, xi.y, xi.z);
+    for (int kz = b.z0; kz <= b.z1; ++kz)
+        for (int ky = b.y0; ky <= b.y1; ++ky) {
+            const std::uint32_t begin = g.cell_start[g.cellIndex(b.x0, ky, kz)];
+            const std::uint32_t end = g.cell_end[g.cellIndex(b.x1, ky, kz)];
+            for (std::uint32_t k = begin; k < end; ++k) {
+                const Real4 a = Q.xm[k];
+                const Vec3 xij{xi.x - a.x, xi.y - a.y, xi.z - a.z};
+                if (norm2(xij) < P.support2 && k != i) queue[count++][lane] = k;
+                if (__any_sync(__activemask(), count == kQueue)) flush();
+            }
+        }
+    flush();
+    forceStore(P, i, acc, out);
+}
+
 // ---------------------------------------------------------------- kernels (mappings: loop_mappings.cuh)
 
 __global__ void __launch_bounds__(kNeighborBlock)
@@ -171,7 +229,45 @@ __global__ void __launch_bounds__(kNeighborBlock)
     forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) { forceBodyQueued(P, V, g, i, out, mine, lane); });
 }
 
+__global__ void __launch_bounds__(kNeighborBlock)
+    forceTasksPacked(const __grid_constant__ FluidParams P, const FluidView V, const CellGridView g,
+                     const TaskList T, const ForceOut out, const PackedFluid Q, bool viscous) {
+    __shared__ std::uint32_t queue[kNeighborBlock / 32][kQueue][32];
+    std::uint32_t(*mine)[32] = queue[threadIdx.x >> 5];
+    forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) { forceBodyPacked(P, V, g, i, out, Q, viscous, mine, lane); });
+}
+
+__global__ void wetCellsKernel(const CellGridView g, const std::int32_t* kind, std::uint32_t ncell,
+                               std::uint8_t* wet) {
+    const std::uint32_t c = blockIdx.x * blockDim.x + threadIdx.x;
+    if (c >= ncell) return;
+    std::uint8_t w = 0;
+    for (std::uint32_t k = g.cell_start[c]; k < g.cell_end[c] && !w; ++k) w = kind[k] != kBoundary;
+    wet[c] = w;
+}
+
+__global__ void packFluidKernel(const FluidView V, std::uint32_t n, const PackedFluid Q) {
+    const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k >= n) return;
+    Q.xm[k] = Real4{V.x[k], V.y[k], V.z[k], V.m[k]};
+    Q.vr[k] = Real4{V.vx[k], V.vy[k], V.vz[k], V.rho[k]};
+    Q.pk[k] = PressureKind{V.p[k], V.kind[k], V.material[k]};
+}
+
 // ---------------------------------------------------------------- launchers
+
+void launchWetCells(const CellGridView& g, const std::int32_t* kind, std::uint32_t ncell, std::uint8_t* wet,
+                    cudaStream_t s) {
+    if (ncell == 0) return;
+    wetCellsKernel<<<gridFor(ncell, 256), 256, 0, s>>>(g, kind, ncell, wet);
+    AMALGAM_CUDA_LAUNCHED("wet cells");
+}
+
+void launchPack(const FluidView& V, std::uint32_t n, const PackedFluid& Q, cudaStream_t s) {
+    if (n == 0) return;
+    packFluidKernel<<<gridFor(n, 256), 256, 0, s>>>(V, n, Q);
+    AMALGAM_CUDA_LAUNCHED("pack");
+}
 
 void launchDensity(const FluidParams& P, const FluidView& V, const CellGridView& g, std::uint32_t n, real w0,
                    real* rho, LoopMode mode, const TaskList& T, cudaStream_t s) {
@@ -198,16 +294,21 @@ void launchWalls(const FluidParams& P, const FluidView& V, const CellGridView& g
 }
 
 void launchForces(const FluidParams& P, const FluidView& V, const CellGridView& g, std::uint32_t n,
-                  const ForceOut& out, LoopMode mode, const TaskList& T, cudaStream_t s) {
+                  const ForceOut& out, LoopMode mode, const TaskList& T, const PackedFluid& Q, cudaStream_t s) {
     if (n == 0) return;
     if (mode == LoopMode::PerParticle) {
         forcePerParticle<<<gridFor(n, kNeighborBlock), kNeighborBlock, 0, s>>>(P, V, g, n, out);
     } else if (mode == LoopMode::CellTasks) {
         static const unsigned int blocks = persistentBlocks(forceTasks, kNeighborBlock);
         forceTasks<<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, out);
-    } else {
+    } else if (mode == LoopMode::CellTasksQueued) {
         static const unsigned int blocks = persistentBlocks(forceTasksQueued, kNeighborBlock);
         forceTasksQueued<<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, out);
+    } else {
+        bool viscous = false;
+        for (int m = 0; m < P.n_materials; ++m) viscous = viscous || P.mu[m] > 0;
+        static const unsigned int blocks = persistentBlocks(forceTasksPacked, kNeighborBlock);
+        forceTasksPacked<<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, out, Q, viscous);
     }
     AMALGAM_CUDA_LAUNCHED("forces");
 }
@@ -215,7 +316,7 @@ void launchForces(const FluidParams& P, const FluidView& V, const CellGridView& 
 } // namespace
 
 NeighborKernels AMALGAM_NEIGHBOR_KERNELS_FACTORY() {
-    return NeighborKernels{&launchDensity, &launchWalls, &launchForces, AMALGAM_NEIGHBOR_KERNELS_NAME};
+    return NeighborKernels{&launchDensity, &launchWalls, &launchForces, &launchWetCells, &launchPack, AMALGAM_NEIGHBOR_KERNELS_NAME};
 }
 
 } // namespace amalgam::gpu::detail

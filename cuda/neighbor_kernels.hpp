@@ -28,6 +28,10 @@ struct WallOut {
     real *p, *rho, *m;
     real *wvx, *wvy, *wvz; //!< no-slip velocities (read by fluidPair for viscous fluids)
     real wall_volume;      //!< dx^dim, as Simulation::computeWalls
+    //! One flag per cell: it holds a particle that is not a wall (NeighborKernels::wetCells).
+    //! A wall particle with no such cell around sums nothing (wallPair skips walls): its loop is
+    //! skipped, as on the CPU, and its state is wallFinish of the empty sum.
+    const std::uint8_t* wet;
 };
 
 //! Outputs of the force stage (every owned particle: walls get zeros).
@@ -37,13 +41,34 @@ struct ForceOut {
     bool continuity;
 };
 
+//! Interleaved copies of what the packed force pass (LoopMode::CellTasksPacked) reads of a
+//! neighbour: three 16-byte loads (32 in double) per pair instead of ten scalar ones.
+struct alignas(4 * sizeof(real)) Real4 {
+    real x, y, z, w;
+};
+struct alignas(16) PressureKind {
+    real p;
+    std::int32_t kind, material;
+};
+struct PackedFluid {
+    Real4* xm;        //!< x, y, z, m
+    Real4* vr;        //!< vx, vy, vz, rho
+    PressureKind* pk; //!< p, kind, material
+};
+
 struct NeighborKernels {
     void (*density)(const FluidParams& P, const FluidView& V, const CellGridView& g, std::uint32_t n, real w0,
                     real* rho, LoopMode mode, const TaskList& tasks, cudaStream_t s);
     void (*walls)(const FluidParams& P, const FluidView& V, const CellGridView& g, std::uint32_t n, const WallOut& out,
                   LoopMode mode, const TaskList& tasks, cudaStream_t s);
     void (*forces)(const FluidParams& P, const FluidView& V, const CellGridView& g, std::uint32_t n,
-                   const ForceOut& out, LoopMode mode, const TaskList& tasks, cudaStream_t s);
+                   const ForceOut& out, LoopMode mode, const TaskList& tasks, const PackedFluid& packed,
+                   cudaStream_t s);
+    //! Sets wet[c] for every cell c of the view (1: a particle other than a wall is in it).
+    void (*wetCells)(const CellGridView& g, const std::int32_t* kind, std::uint32_t ncell, std::uint8_t* wet,
+                     cudaStream_t s);
+    //! Fills `packed` from the particle fields (slots [0, n)), before a packed force pass.
+    void (*pack)(const FluidView& V, std::uint32_t n, const PackedFluid& packed, cudaStream_t s);
     const char* name;
 };
 

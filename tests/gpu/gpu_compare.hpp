@@ -271,6 +271,7 @@ inline const char* modeName(gpu::LoopMode m) {
     case gpu::LoopMode::PerParticle: return "per-particle";
     case gpu::LoopMode::CellTasks: return "cell-tasks";
     case gpu::LoopMode::CellTasksQueued: return "cell-tasks-queued";
+    case gpu::LoopMode::CellTasksPacked: return "cell-tasks-packed";
     }
     return "?";
 }

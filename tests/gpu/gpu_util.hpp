@@ -47,6 +47,7 @@ inline Variant parseVariant(const std::string& name) {
     v.name = name;
     if (name.rfind("plain", 0) == 0) v.opt.loop = gpu::LoopMode::PerParticle;
     else if (name.rfind("tasks", 0) == 0) v.opt.loop = gpu::LoopMode::CellTasks;
+    else if (name.rfind("packed", 0) == 0) v.opt.loop = gpu::LoopMode::CellTasksPacked;
     else v.opt.loop = gpu::LoopMode::CellTasksQueued;
     v.opt.fast_math = name.find("-fast") != std::string::npos;
     v.opt.use_graph = name.find("-graph") != std::string::npos;

@@ -12,6 +12,7 @@
 #include <amalgam/solver/simulation.hpp>
 
 #include <cstring>
+#include <iterator>
 #include <limits>
 #include <memory>
 
@@ -23,7 +24,8 @@ using gpu::StepperOptions;
 
 namespace {
 
-const LoopMode kModes[] = {LoopMode::PerParticle, LoopMode::CellTasks, LoopMode::CellTasksQueued};
+const LoopMode kModes[] = {LoopMode::PerParticle, LoopMode::CellTasks, LoopMode::CellTasksQueued,
+                           LoopMode::CellTasksPacked};
 
 struct Case {
     std::string name;
@@ -95,7 +97,7 @@ TEST_CASE("GPU stages (density, walls, forces) match the CPU stages", "[fluid][g
     for (Case& k : stageCases()) {
         for (LoopMode mode : kModes) {
             for (bool fast : {false, true}) {
-                if (fast && (AMALGAM_DOUBLE_PRECISION || mode != LoopMode::CellTasksQueued)) continue;
+                if (fast && (AMALGAM_DOUBLE_PRECISION || mode < LoopMode::CellTasksQueued)) continue;
                 auto sim = makeSim(k.cfg);
                 perturbFluid(sim->particles(), k.cfg.sph.dx, real(0.2), real(0.2), 3);
                 StepperOptions opt;
@@ -159,7 +161,7 @@ TEST_CASE("Loop modes and the CUDA graph give the same sums", "[fluid][gpu]") {
     // the mappings run the same per-particle body (the queued one recomputes x_ij and r^2 with
     // the same expressions); the compiler may contract differently per kernel, so compare to
     // the tolerance and report whether the bits agree
-    for (int m = 1; m < 3; ++m) {
+    for (int m = 1; m < int(std::size(kModes)); ++m) {
         const std::string ctx = std::string("3d ") + modeName(kModes[m]) + " vs per-particle";
         const Diff da = diffVector("a", out[m], out[0], &Particles::ax, &Particles::ay, &Particles::az, Only::Fluid);
         const Diff dd = diffScalar("drho", out[m], out[0], &Particles::drho, Only::Fluid);

@@ -356,7 +356,7 @@ TEST_CASE("Solid decks: loop modes agree and the CUDA graph replays the eager st
     for (int s = 0; s < 10; ++s) sim->step();
     const Particles start = sim->particles();
     std::vector<Particles> out;
-    for (LoopMode mode : {LoopMode::PerParticle, LoopMode::CellTasks, LoopMode::CellTasksQueued}) {
+    for (LoopMode mode : {LoopMode::PerParticle, LoopMode::CellTasks, LoopMode::CellTasksQueued, LoopMode::CellTasksPacked}) {
         StepperOptions opt;
         opt.loop = mode;
         Particles gp;
@@ -470,7 +470,7 @@ TEST_CASE("Short GPU run of solid decks in every mode", "[solid][gpu][memcheck]"
     for (const Config& cfg : {plateDeck(), mixedDeck(true)}) {
         Simulation sim(cfg, comm());
         sim.initialize();
-        for (LoopMode mode : {LoopMode::PerParticle, LoopMode::CellTasks, LoopMode::CellTasksQueued})
+        for (LoopMode mode : {LoopMode::PerParticle, LoopMode::CellTasks, LoopMode::CellTasksQueued, LoopMode::CellTasksPacked})
             for (bool graph : {false, true}) {
                 StepperOptions opt;
                 opt.loop = mode;

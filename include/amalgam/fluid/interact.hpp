@@ -53,22 +53,38 @@ struct FluidAccum {
     real drho{0};
 };
 
-//! Contribution of neighbour j to fluid particle i's acceleration and density rate.
-AMALGAM_HD_INLINE void fluidPair(const FluidParams& P, const FluidView& V, std::uint32_t i,
-                                 std::uint32_t j, const Vec3& xij, real r2, FluidAccum& acc) {
+//! What fluidPair reads of one particle (besides its position). The CPU loop and most GPU
+//! kernels load it from a FluidView (fluidPoint); the packed GPU force kernel loads the same
+//! values from interleaved copies. Either way fluidPairOf sees the same numbers.
+struct FluidPoint {
+    Vec3 v{};
+    real rho{0}, p{0}, m{0};
+    std::int32_t kind{0}, material{0};
+    Vec3 wv{}; //!< a wall's no-slip velocity (read only by the laminar viscosity)
+};
+
+AMALGAM_HD_INLINE FluidPoint fluidPoint(const FluidView& V, std::uint32_t j) {
+    return FluidPoint{Vec3{V.vx[j], V.vy[j], V.vz[j]}, V.rho[j], V.p[j], V.m[j], V.kind[j], V.material[j],
+                      Vec3{V.wvx[j], V.wvy[j], V.wvz[j]}};
+}
+
+//! Contribution of neighbour J to fluid particle I's acceleration and density rate
+//! (x_ij = x_i - x_j, r2 = |x_ij|^2 < support^2).
+AMALGAM_HD_INLINE void fluidPairOf(const FluidParams& P, const FluidPoint& I, const FluidPoint& J, const Vec3& xij,
+                                   real r2, FluidAccum& acc) {
     const real r = std::sqrt(r2);
     const Vec3 gw = P.kernel.gradW(xij, r);
-    const bool wall_j = V.kind[j] == kBoundary;
-    const real mj = V.m[j];
-    const real rhoi = V.rho[i], rhoj = V.rho[j];
-    const int mi = V.material[i], mjm = V.material[j];
+    const bool wall_j = J.kind == kBoundary;
+    const real mj = J.m;
+    const real rhoi = I.rho, rhoj = J.rho;
+    const int mi = I.material, mjm = J.material;
 
     // continuity, with the wall's own (prescribed) velocity
-    const Vec3 vij{V.vx[i] - V.vx[j], V.vy[i] - V.vy[j], V.vz[i] - V.vz[j]};
+    const Vec3 vij{I.v.x - J.v.x, I.v.y - J.v.y, I.v.z - J.v.z};
     acc.drho += mj * dot(vij, gw);
 
     // pressure
-    real coef = V.p[i] / (rhoi * rhoi) + V.p[j] / (rhoj * rhoj);
+    real coef = I.p / (rhoi * rhoi) + J.p / (rhoj * rhoj);
 
     // artificial viscosity (27) for approaching pairs
     const real vr = dot(vij, xij);
@@ -84,15 +100,14 @@ AMALGAM_HD_INLINE void fluidPair(const FluidParams& P, const FluidView& V, std::
     // laminar viscosity (Morris et al. 1997); walls use the extrapolated no-slip velocity
     const real mu_i = P.mu[mi], mu_j = P.mu[mjm];
     if (mu_i + mu_j > 0) {
-        Vec3 vj{V.vx[j], V.vy[j], V.vz[j]};
-        if (wall_j) vj = Vec3{V.wvx[j], V.wvy[j], V.wvz[j]};
-        const Vec3 vv{V.vx[i] - vj.x, V.vy[i] - vj.y, V.vz[i] - vj.z};
+        const Vec3 vj = wall_j ? J.wv : J.v;
+        const Vec3 vv{I.v.x - vj.x, I.v.y - vj.y, I.v.z - vj.z};
         const real f = mj * (mu_i + mu_j) * dot(xij, gw) / (rhoi * rhoj * (r2 + P.eta2));
         acc.a += f * vv;
     }
 
     // density diffusion with hydrostatic correction, fluid-fluid only (not walls, not solids)
-    if (P.delta > 0 && V.kind[i] == kFluid && V.kind[j] == kFluid) {
+    if (P.delta > 0 && I.kind == kFluid && J.kind == kFluid) {
         const TaitEos& e = P.eos[mi];
         const real gn = norm(P.g);
         real drho_h = 0; // hydrostatic part of rho_j - rho_i
@@ -106,13 +121,19 @@ AMALGAM_HD_INLINE void fluidPair(const FluidParams& P, const FluidView& V, std::
             // the sum is one-sided. We use the local gradient at the pair's mean state:
             // rho g / c^2 = rho^2 g / (gamma (p + B)) (Tait: c^2 = gamma (p + B) / rho).
             const real rbar = real(0.5) * (rhoi + rhoj);
-            const real pbar = real(0.5) * (V.p[i] + V.p[j]);
+            const real pbar = real(0.5) * (I.p + J.p);
             drho_h = gn * ddepth * rbar * rbar / (e.gamma * (pbar + e.B));
         }
         const real psi = 2 * ((rhoj - rhoi) - drho_h);
         // Laplacian-type sum: sum_j V_j psi (x_ji . gradW) / r^2, with x_ji = -x_ij
         acc.drho += P.delta * P.kernel.h * e.c0 * (mj / rhoj) * psi * (-dot(xij, gw)) / (r2 + P.eta2);
     }
+}
+
+//! Contribution of neighbour j to fluid particle i's acceleration and density rate.
+AMALGAM_HD_INLINE void fluidPair(const FluidParams& P, const FluidView& V, std::uint32_t i,
+                                 std::uint32_t j, const Vec3& xij, real r2, FluidAccum& acc) {
+    fluidPairOf(P, fluidPoint(V, i), fluidPoint(V, j), xij, r2, acc);
 }
 
 //! Summation density contribution of j to i (add the self term m_i W(0) separately).

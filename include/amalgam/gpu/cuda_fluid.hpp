@@ -107,6 +107,8 @@ enum class LoopMode : int {
     PerParticle = 0,     //!< thread k = sorted slot k
     CellTasks = 1,       //!< persistent warps over tasks of <= 32 slots of one cell
     CellTasksQueued = 2, //!< CellTasks, and forces evaluate pairs from a per-lane queue
+    CellTasksPacked = 3, //!< CellTasksQueued, the queued pairs read from interleaved copies
+                         //!< (+48 B per particle in single, +80 in double; fluid-only decks)
 };
 
 struct StepperOptions {
