@@ -195,6 +195,7 @@ void Simulation::accumulateStep(const StepMarks& m) {
     const DomainStats& d = dom_->stats();
     const double wall = now() - m.wall, comm = d.time + t_.reduce - m.comm;
     step_time_ += wall;
+    step_walls_.push_back(wall);
     step_comm_ += comm;
     cost_compute_ += wall - comm;
     ++cost_steps_;
@@ -871,6 +872,11 @@ ParallelSummary Simulation::parallelSummary() const {
     s.redistributions = redistributions_;
     s.rebalances = dom_->stats().rebalances;
     s.step_seconds = comm_.max(step_time_) / steps;
+    // the second half of this run's steps: past the start-up (first cost fit, rebalance)
+    const std::size_t ns = step_walls_.size(), half = ns / 2;
+    double late = 0;
+    for (std::size_t k = half; k < ns; ++k) late += step_walls_[k];
+    s.late_step_seconds = ns > half ? comm_.max(late) / static_cast<double>(ns - half) : s.step_seconds;
     return s;
 }
 
@@ -999,10 +1005,10 @@ int Simulation::run() {
         std::printf("amalgam: time split [s]: grid %.2f  density %.2f  walls %.2f  forces %.2f  integrate %.2f  "
                     "solid %.2f  checks %.2f  output %.2f\n",
                     t_.grid, t_.density, t_.wall, t_.forces, t_.integrate, t_.solid, t_.checks, t_.output);
-        std::printf("amalgam: parallel: %d ranks  step %.4e s  balance %.3f  particles %.3f  comm %.1f%%  "
+        std::printf("amalgam: parallel: %d ranks  step %.4e s  late %.4e s  balance %.3f  particles %.3f  comm %.1f%%  "
                     "refresh %.1f%%  sent %.4e bytes/step/rank (refresh %.4e)  ghosts %.0f/rank  redistributions %ld  "
                     "rebalances %ld  [s: domain %.2f  halo %.2f  reduce %.2f]\n",
-                    ps.ranks, ps.step_seconds, ps.balance, ps.particle_balance, 100 * ps.comm_share,
+                    ps.ranks, ps.step_seconds, ps.late_step_seconds, ps.balance, ps.particle_balance, 100 * ps.comm_share,
                     100 * ps.refresh_share, ps.bytes_per_step,
                     ps.refresh_bytes_per_step, ps.ghosts_per_rank, ps.redistributions, ps.rebalances, t_.domain,
                     t_.halo, t_.reduce);

@@ -85,6 +85,7 @@ struct ParallelSummary {
     long redistributions{0};    //!< migrations + ghost rebuilds (rank 0)
     long rebalances{0};
     double step_seconds{0};     //!< wall time per step (max over ranks, excluding output)
+    double late_step_seconds{0}; //!< the same over the second half of this run's steps
 };
 
 class Simulation {
@@ -217,6 +218,7 @@ private:
     real skin_{0}, skin_used_{0};
     double max_disp_{0};
     double step_time_{0}, step_comm_{0}, step_refresh_{0}, step_bytes_{0}, step_rbytes_{0};
+    std::vector<double> step_walls_; //!< wall time of each step of this run (ParallelSummary's late figure)
     long redistributions_{0};
     std::array<double, 4> kind_weight_{};       //!< the decomposition's weights (parallel.wall_cost, then fitted)
     double cost_compute_{0};                    //!< this rank's compute seconds (step minus communication) since the last fit
