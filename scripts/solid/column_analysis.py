@@ -95,6 +95,7 @@ def main():
         if k == 0:
             h0 = args.h0 if args.h0 is not None else x[:, 1].max() + dx / 2
             ep0 = np.sum(g * x[:, 1])  # per unit particle mass
+            y_floor = x[:, 1].min() - dx / 2
             n_layer = np.sum(np.abs(x[:, 1] - x[:, 1].min()) < 1e-9)
             r0 = np.sqrt(n_layer * dx * dx / np.pi)  # the lattice column's radius
             print(f"# {len(x)} sand particles, dx = {dx}, h0 = {h0:.4f}, r0 (lattice) = {r0:.4f} "
@@ -107,6 +108,24 @@ def main():
         centre = r < r0 / 4
         hc = x[centre, 1].max() + dx / 2 if np.any(centre) else 0.0
         print(f"{t:9.4f} {ek / ep0:8.2e} {rf:8.4f} {r99:8.4f} {hc:8.4f} {(rf - r0) / r0:7.3f}")
+    # the deposit's thickness against radius at the end: annuli dx wide, the highest sand
+    # particle in each (+ dx/2, the floor's surface at y = min of the first output - dx/2)
+    r = np.hypot(x[:, 0], x[:, 2])
+    floor = y_floor
+    nb = int(np.ceil(r.max() / dx)) + 1
+    top = np.full(nb, -np.inf)
+    np.maximum.at(top, (r / dx).astype(int), x[:, 1])
+    thick = np.where(np.isfinite(top), top + dx / 2 - floor, 0.0)
+    print("# final profile: r/r0 thickness/h0 (annuli of width dx)")
+    for b in range(0, nb, max(1, nb // 40)):
+        print(f"#   {(b + 0.5) * dx / r0:6.3f} {thick[b] / h0:6.3f}")
+    for frac in (0.02, 0.05, 0.1):
+        # the first annulus beyond the centre thinner than frac h0 ends the deposit
+        thin = np.nonzero(thick < frac * h0)[0]
+        inner = r[r < thin[0] * dx] if thin.size else r
+        edge = inner.max() if inner.size else 0.0  # the outermost particle of the thick part
+        print(f"# runout where the deposit first gets thinner than {frac:.2f} h0 ({frac * h0 / dx:.1f} dx): "
+              f"{(edge - r0) / r0:.3f}")
     a = h0 / r0
     print(f"# final: runout (r_front - r0)/r0 = {(rf - r0) / r0:.3f}, Lube et al. 2004: {lube(a):.3f} "
           f"(a = {a:.3f}), error {((rf - r0) / r0 - lube(a)) / lube(a):+.1%}; h_centre/h0 = {hc / h0:.3f}")
