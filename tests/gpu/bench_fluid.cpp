@@ -7,9 +7,9 @@
 // force pass (flops against the measured FMA rate).
 //
 //   amalgam_bench_gpu --dx 0.0105,0.0058 [--steps 40] [--warmup 5] [--layers 4]
-//                     [--variants queued-fast,queued,tasks,plain] [--small 1] [--ceilings 1]
+//                     [--variants packed-fast,queued-fast,packed,queued,tasks,plain] [--small 1] [--ceilings 1]
 //
-// Variant names: plain | tasks | queued (loop mode), with "-fast" for the fast-math kernels and
+// Variant names: plain | tasks | queued | packed (loop mode), with "-fast" for the fast-math kernels and
 // "-graph" for CUDA-graph replay.
 #include "gpu_util.hpp"
 #include "spheric_deck.hpp"
@@ -122,7 +122,7 @@ void printSplit(const Result& r) {
 int main(int argc, char** argv) {
     MPI_Init(&argc, &argv);
     std::vector<double> dxs = {0.0105, 0.0058};
-    std::vector<std::string> variants = {"queued-fast", "queued", "tasks", "plain"};
+    std::vector<std::string> variants = {"packed-fast", "queued-fast", "packed", "queued", "tasks", "plain"};
     int steps = 40, warmup = 5, layers = 4;
     bool small = true, ceilings = true;
     Args args{argc, argv};
