@@ -201,12 +201,19 @@ TEST_CASE("A GPU step and 100 GPU steps match the CPU", "[fluid][gpu]") {
         {"3d spheric dx=0.04", deck3d(), 100},
         {"2d summation+viscous", deck2d({"sph.density=summation", "materials.water.viscosity=0.05"}), 100},
     };
+    // the default mapping, its fast_math kernels (single only) and the packed force pass
+    const struct {
+        bool fast;
+        LoopMode mode;
+    } variants[] = {{false, StepperOptions{}.loop}, {true, StepperOptions{}.loop}, {false, LoopMode::CellTasksPacked}};
     for (StepCase& k : cases) {
-        for (bool fast : {false, true}) {
+        for (const auto& var : variants) {
+            const bool fast = var.fast;
             if (fast && AMALGAM_DOUBLE_PRECISION) continue;
             auto sim = makeSim(k.cfg);
             StepperOptions opt;
             opt.fast_math = fast;
+            opt.loop = var.mode;
             CudaFluidStepper g(k.cfg, sim->fluidParams(), opt);
             // the CPU's evaluated state, a and drho included: no g.evaluate(), which would be a
             // second evaluation (with summation density, the wall masses of the first walls
@@ -214,7 +221,7 @@ TEST_CASE("A GPU step and 100 GPU steps match the CPU", "[fluid][gpu]") {
             g.upload(sim->particles());
             double dt = sim->state().dt;
             double dt_rel = 0;
-            const std::string base = k.name + (fast ? " fast" : "");
+            const std::string base = k.name + (fast ? " fast" : "") + " " + modeName(var.mode);
             for (int s = 1; s <= k.steps; ++s) {
                 const double dt_cpu = sim->state().dt;
                 dt_rel = std::max(dt_rel, std::abs(dt - dt_cpu) / dt_cpu);
