@@ -193,6 +193,15 @@ parallel:                # MPI domain decomposition (one box per rank, recursive
                          # measured compute times, and rebalance by it (the boxes then depend on
                          # timings; the results do not). Default true. true | false
 
+gpu:                     # how the CUDA kernels run (amalgam --device cuda; the CPU path ignores it)
+  loop: queued           # thread mapping of the fluid force pass: queued (cell tasks, pairs queued
+                         # per lane), packed (queued, pairs read interleaved copies: +48 B per
+                         # particle in single, +80 in double), tasks (cell tasks), plain (one thread
+                         # per particle). Solid decks: plain = per particle, else cell tasks.
+                         # Default queued. queued | packed | tasks | plain
+  fast_math: false       # kernels with approximate division and square root (single precision
+                         # builds; in double the same code). Default false. true | false
+
 checks:                  # safety checks that stop a run going wrong
   max_density_deviation: 0.5   # stop if |rho/rho0 - 1| exceeds this anywhere (solids with tension
                                # cracking: only rho/rho0 - 1, compression; grains that fly off lose

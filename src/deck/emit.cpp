@@ -217,6 +217,10 @@ std::string resolvedYaml(const Config& c) {
        << "  rebalance_factor: " << formatReal(c.parallel.rebalance_factor) << "\n"
        << "  wall_cost: " << formatReal(c.parallel.wall_cost) << "\n"
        << "  measure_cost: " << deck::boolText(c.parallel.measure_cost) << "\n";
+    static const char* const loops[] = {"queued", "packed", "tasks", "plain"};
+    os << "gpu:\n"
+       << "  loop: " << loops[static_cast<int>(c.gpu.loop)] << "\n"
+       << "  fast_math: " << deck::boolText(c.gpu.fast_math) << "\n";
     os << "checks:\n"
        << "  max_density_deviation: " << formatReal(c.checks.max_density_deviation) << "\n"
        << "  min_dt_ratio: " << formatReal(c.checks.min_dt_ratio) << "\n"

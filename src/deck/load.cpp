@@ -830,6 +830,14 @@ Config buildConfig(const Context& ctx, const DNode& root) {
         pl.finish();
     }
 
+    // gpu
+    {
+        Section gs = top.sub("gpu", false);
+        cfg.gpu.loop = static_cast<GpuConfig::Loop>(gs.choice("loop", {"queued", "packed", "tasks", "plain"}, 0));
+        cfg.gpu.fast_math = gs.boolean("fast_math", cfg.gpu.fast_math);
+        gs.finish();
+    }
+
     // checks
     {
         Section c = top.sub("checks", false);

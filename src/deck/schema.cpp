@@ -18,7 +18,7 @@ const std::vector<SectionSchema>& schema() {
     // body; "bodies[].shape" is any shape, also when nested in a union or difference.
     static const std::vector<SectionSchema> s = {
         {"", {"domain", "gravity", "materials", "bodies", "sph", "time", "output", "checkpoint", "run",
-              "checks", "parallel"}},
+              "checks", "parallel", "gpu"}},
         {"domain", {"dim", "lower", "upper", "periodic"}},
         {"materials.<name>", {"rest_density", "sound_speed", "viscosity", "gamma", "solid"}},
         {"materials.<name>.solid", {"preset", "youngs_modulus", "poisson_ratio", "friction_angle", "dilatancy_angle",
@@ -40,6 +40,7 @@ const std::vector<SectionSchema>& schema() {
         {"checkpoint", {"interval", "wall_interval", "keep_previous"}},
         {"run", {"wall_limit", "stop_file", "progress_interval"}},
         {"parallel", {"rebalance_factor", "wall_cost", "measure_cost"}},
+        {"gpu", {"loop", "fast_math"}},
         {"checks", {"max_density_deviation", "min_dt_ratio", "min_time_step", "thin_walls", "gpu_backup_interval"}},
     };
     return s;

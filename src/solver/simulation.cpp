@@ -127,6 +127,13 @@ std::string Simulation::useCuda() {
 
 void Simulation::startGpu() {
     gpu::StepperOptions opt;
+    switch (cfg_.gpu.loop) {
+    case GpuConfig::Loop::Queued: opt.loop = gpu::LoopMode::CellTasksQueued; break;
+    case GpuConfig::Loop::Packed: opt.loop = gpu::LoopMode::CellTasksPacked; break;
+    case GpuConfig::Loop::Tasks: opt.loop = gpu::LoopMode::CellTasks; break;
+    case GpuConfig::Loop::Plain: opt.loop = gpu::LoopMode::PerParticle; break;
+    }
+    opt.fast_math = cfg_.gpu.fast_math;
     // ranks of a node share its GPUs round-robin (several ranks on one GPU work too)
     const Communicator::NodePlace node = comm_.nodePlace();
     opt.device = node.rank;

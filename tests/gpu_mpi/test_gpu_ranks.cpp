@@ -77,6 +77,14 @@ TEST_CASE("GPU on several ranks: the SPHERIC 3D dam break is bitwise the one-ran
     compareRanks(cfg, 0.25, "spheric dx=0.04");
 }
 
+TEST_CASE("GPU on several ranks: the packed force pass (gpu.loop) is bitwise its one-rank run", "[mpi][gpu][fluid]") {
+    // the interleaved copies cover the ghost slots too (packed after the ghost refresh)
+    std::vector<std::string> o = gputest::sphericOverrides(0.04, 4);
+    o.push_back("gpu.loop=packed");
+    compareRanks(loadCase("03_dambreak_3d_spheric/dambreak_3d.yaml", "gpu_ranks_3d_packed", o), 0.1,
+                 "spheric dx=0.04, packed");
+}
+
 TEST_CASE("GPU on several ranks with density summation matches one rank", "[mpi][gpu][fluid]") {
     const Config cfg = loadCase("01_dambreak_2d/dambreak_2d.yaml", "gpu_ranks_2d_sum",
                                 {"sph.dx=0.02", "sph.density=summation"});

@@ -778,3 +778,23 @@ TEST_CASE("deck: solid materials, presets, fixed bodies and the stiffness limit"
     CHECK(st.message.find("checks.min_time_step") != std::string::npos);
     CHECK(st.key_path == "materials.jelly.solid");
 }
+
+TEST_CASE("deck: gpu.loop and gpu.fast_math choose the CUDA kernels; defaults queued, false", "[deck]") {
+    const Config d = loadDeckFromString(kBase, "deck.yaml");
+    CHECK(d.gpu.loop == GpuConfig::Loop::Queued);
+    CHECK_FALSE(d.gpu.fast_math);
+    const Config c = loadDeckFromString(kBase + "gpu: {loop: packed, fast_math: true}\n", "deck.yaml");
+    CHECK(c.gpu.loop == GpuConfig::Loop::Packed);
+    CHECK(c.gpu.fast_math);
+    CHECK(c.resolved_yaml.find("gpu:\n  loop: packed\n  fast_math: true\n") != std::string::npos);
+    const Config r = loadDeckFromString(c.resolved_yaml, "resolved.yaml");
+    CHECK(r.gpu.loop == GpuConfig::Loop::Packed);
+    CHECK(r.gpu.fast_math);
+    CHECK(loadDeckFromString(kBase, "deck.yaml", {"gpu.loop=plain"}).gpu.loop == GpuConfig::Loop::Plain);
+    CHECK(loadDeckFromString(kBase, "deck.yaml", {"gpu.loop=tasks"}).gpu.loop == GpuConfig::Loop::Tasks);
+    CHECK(errorOf(kBase + "gpu: {loop: packd}\n").message ==
+          "gpu.loop must be one of queued, packed, tasks, plain; got 'packd' (did you mean 'packed'?)");
+    const DeckError e = errorOf(kBase + "gpu: {fastmath: true}\n");
+    CHECK(e.message.find("fastmath") != std::string::npos);
+    CHECK(e.message.find("fast_math") != std::string::npos);
+}

@@ -134,6 +134,18 @@ struct ChecksConfig {
     long gpu_backup_interval{200};
 };
 
+//! gpu: how the CUDA kernels run (used with --device cuda; the CPU path ignores it)
+struct GpuConfig {
+    //! gpu.loop: thread mapping of the fluid force pass: "queued" (default), "packed" (queued
+    //! pairs read interleaved copies: faster gathers, +48 B per particle in single, +80 in
+    //! double), "tasks" (cell tasks, no queue) or "plain" (one thread per particle). Solid decks
+    //! run their own force pass (per particle for "plain", cell tasks otherwise).
+    enum class Loop { Queued, Packed, Tasks, Plain } loop{Loop::Queued};
+    //! gpu.fast_math: the neighbour and solid kernels built with approximate division and
+    //! square root (single precision only; in double it is the same code)
+    bool fast_math{false};
+};
+
 struct Config {
     DomainConfig domain;
     Vec3 gravity{};                 //!< gravity [m/s^2]
@@ -146,6 +158,7 @@ struct Config {
     RunConfig run;
     ChecksConfig checks;
     ParallelConfig parallel;
+    GpuConfig gpu;
 
     std::string deck_path;      //!< file the deck came from
     std::string resolved_yaml;  //!< the fully resolved deck (defaults included), as YAML text
