@@ -26,8 +26,6 @@
 #include <amalgam/fluid/interact.hpp>
 #include <amalgam/neighbor/cell_grid.hpp>
 
-#include <limits>
-
 #ifndef AMALGAM_NEIGHBOR_KERNELS_FACTORY
 #error "define AMALGAM_NEIGHBOR_KERNELS_FACTORY before including neighbor_kernels.cuh"
 #endif
@@ -94,58 +92,47 @@ __device__ __forceinline__ void forceBody(const FluidParams& P, const FluidView&
     forceStore(P, i, acc, out);
 }
 
-// The same sum with a per-lane queue: forEachNeighbor runs with no cut-off, so every lane of a
-// converged group enters the visitor for every candidate; the visitor applies the stage's own
-// cut-off (r2 < support2, the test forEachNeighbor would have made) and queues j. When any lane
-// of the group has a full queue, the group evaluates its queues (in order) together.
-__device__ __forceinline__ void forceBodyQueued(const FluidParams& P, const FluidView& V, const CellGridView& g,
-                                                std::uint32_t i, const ForceOut& out, std::uint32_t (*queue)[32],
-                                                std::uint32_t lane) {
-    if (V.kind[i] != kFluid) {
-        forceZero(i, out);
-        return;
+// Where a queued force pass reads particles: the SoA fields (CellTasksQueued) or the packed
+// copies (CellTasksPacked). point(j, xj) gives fluidPoint(V, j)'s values and j's position;
+// position(k) the position a candidate is tested at.
+struct SoaSource {
+    const FluidView& V;
+    __device__ __forceinline__ FluidPoint point(std::uint32_t j, Vec3& xj) const {
+        xj = position(j);
+        return fluidPoint(V, j);
     }
-    FluidAccum acc;
-    int count = 0;
-    const real xi = V.x[i], yi = V.y[i], zi = V.z[i];
-    auto flush = [&]() {
-        for (int k = 0; k < count; ++k) {
-            const std::uint32_t j = queue[k][lane];
-            // the same expressions as forEachNeighbor's
-            const Vec3 xij{xi - V.x[j], yi - V.y[j], zi - V.z[j]};
-            const real r2 = norm2(xij);
-            fluidPair(P, V, i, j, xij, r2, acc);
-        }
-        count = 0;
-    };
-    const real no_cutoff = std::numeric_limits<real>::infinity();
-    forEachNeighbor(g, V.x, V.y, V.z, i, no_cutoff, [&](std::uint32_t j, const Vec3&, real r2) {
-        if (r2 < P.support2) queue[count++][lane] = j;
-        if (__any_sync(__activemask(), count == kQueue)) flush();
-    });
-    flush();
-    forceStore(P, i, acc, out);
-}
+    __device__ __forceinline__ Vec3 position(std::uint32_t k) const { return Vec3{V.x[k], V.y[k], V.z[k]}; }
+};
 
-// The neighbour record of slot j from the packed copies (the same values as fluidPoint(V, j));
-// the wall velocity only where a material is viscous (fluidPairOf reads it nowhere else).
-__device__ __forceinline__ FluidPoint packedPoint(const PackedFluid& Q, const FluidView& V, std::uint32_t j,
-                                                  bool viscous, Vec3& xj) {
-    const Real4 a = Q.xm[j];
-    const Real4 b = Q.vr[j];
-    const PressureKind c = Q.pk[j];
-    xj = Vec3{a.x, a.y, a.z};
-    return FluidPoint{Vec3{b.x, b.y, b.z}, b.w, c.p, a.w, c.kind, c.material,
-                      viscous ? Vec3{V.wvx[j], V.wvy[j], V.wvz[j]} : Vec3{0, 0, 0}};
-}
+// The wall velocity only where a material is viscous (fluidPairOf reads it nowhere else).
+struct PackedSource {
+    const PackedFluid& Q;
+    const FluidView& V;
+    bool viscous;
+    __device__ __forceinline__ FluidPoint point(std::uint32_t j, Vec3& xj) const {
+        const Real4 a = Q.xm[j];
+        const Real4 b = Q.vr[j];
+        const PressureKind c = Q.pk[j];
+        xj = Vec3{a.x, a.y, a.z};
+        return FluidPoint{Vec3{b.x, b.y, b.z}, b.w, c.p, a.w, c.kind, c.material,
+                          viscous ? Vec3{V.wvx[j], V.wvy[j], V.wvz[j]} : Vec3{0, 0, 0}};
+    }
+    __device__ __forceinline__ Vec3 position(std::uint32_t k) const {
+        const Real4 a = Q.xm[k];
+        return Vec3{a.x, a.y, a.z};
+    }
+};
 
-// forceBodyQueued with the pairs read from the packed copies; the candidate scan reads the
-// packed positions (one load per candidate) in forEachNeighborAt's order with its cut-off test.
-__device__ __forceinline__ void forceBodyPacked(const FluidParams& P, const FluidView& V, const CellGridView& g,
-                                                std::uint32_t i, const ForceOut& out, const PackedFluid& Q,
-                                                bool viscous, std::uint32_t (*queue)[32], std::uint32_t lane) {
+// The force sum with a per-lane queue: every lane of a converged group tests every candidate
+// of its cell rows (forEachNeighborAt's candidates, order, cut-off and self test) and queues
+// the neighbours; when any lane of the group has a full queue, the group evaluates its queues
+// (in order) together, so fluidPairOf runs with (nearly) all lanes active.
+template <class Source>
+__device__ __forceinline__ void forceBodyQueued(const FluidParams& P, const CellGridView& g, std::uint32_t i,
+                                                const ForceOut& out, const Source& src, std::uint32_t (*queue)[32],
+                                                std::uint32_t lane) {
     Vec3 xi;
-    const FluidPoint I = packedPoint(Q, V, i, viscous, xi);
+    const FluidPoint I = src.point(i, xi);
     if (I.kind != kFluid) {
         forceZero(i, out);
         return;
@@ -154,13 +141,11 @@ __device__ __forceinline__ void forceBodyPacked(const FluidParams& P, const Flui
     int count = 0;
     auto flush = [&]() {
         for (int k = 0; k < count; ++k) {
-            const std::uint32_t j = queue[k][lane];
             Vec3 xj;
-            const FluidPoint J = packedPoint(Q, V, j, viscous, xj);
-            // the same expressions as forEachNeighbor's
+            const FluidPoint J = src.point(queue[k][lane], xj);
+            // the same expressions as forEachNeighborAt's
             const Vec3 xij{xi.x - xj.x, xi.y - xj.y, xi.z - xj.z};
-            const real r2 = norm2(xij);
-            fluidPairOf(P, I, J, xij, r2, acc);
+            fluidPairOf(P, I, J, xij, norm2(xij), acc);
         }
         count = 0;
     };
@@ -170,8 +155,8 @@ __device__ __forceinline__ void forceBodyPacked(const FluidParams& P, const Flui
             const std::uint32_t begin = g.cell_start[g.cellIndex(b.x0, ky, kz)];
             const std::uint32_t end = g.cell_end[g.cellIndex(b.x1, ky, kz)];
             for (std::uint32_t k = begin; k < end; ++k) {
-                const Real4 a = Q.xm[k];
-                const Vec3 xij{xi.x - a.x, xi.y - a.y, xi.z - a.z};
+                const Vec3 xk = src.position(k);
+                const Vec3 xij{xi.x - xk.x, xi.y - xk.y, xi.z - xk.z};
                 if (norm2(xij) < P.support2 && k != i) queue[count++][lane] = k;
                 if (__any_sync(__activemask(), count == kQueue)) flush();
             }
@@ -226,7 +211,8 @@ __global__ void __launch_bounds__(kNeighborBlock)
                      const TaskList T, const ForceOut out) {
     __shared__ std::uint32_t queue[kNeighborBlock / 32][kQueue][32];
     std::uint32_t(*mine)[32] = queue[threadIdx.x >> 5];
-    forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) { forceBodyQueued(P, V, g, i, out, mine, lane); });
+    const SoaSource src{V};
+    forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) { forceBodyQueued(P, g, i, out, src, mine, lane); });
 }
 
 __global__ void __launch_bounds__(kNeighborBlock)
@@ -234,16 +220,14 @@ __global__ void __launch_bounds__(kNeighborBlock)
                      const TaskList T, const ForceOut out, const PackedFluid Q, bool viscous) {
     __shared__ std::uint32_t queue[kNeighborBlock / 32][kQueue][32];
     std::uint32_t(*mine)[32] = queue[threadIdx.x >> 5];
-    forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) { forceBodyPacked(P, V, g, i, out, Q, viscous, mine, lane); });
+    const PackedSource src{Q, V, viscous};
+    forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) { forceBodyQueued(P, g, i, out, src, mine, lane); });
 }
 
 __global__ void wetCellsKernel(const CellGridView g, const std::int32_t* kind, std::uint32_t ncell,
                                std::uint8_t* wet) {
     const std::uint32_t c = blockIdx.x * blockDim.x + threadIdx.x;
-    if (c >= ncell) return;
-    std::uint8_t w = 0;
-    for (std::uint32_t k = g.cell_start[c]; k < g.cell_end[c] && !w; ++k) w = kind[k] != kBoundary;
-    wet[c] = w;
+    if (c < ncell) wet[c] = cellHoldsNonWall(g, kind, c);
 }
 
 __global__ void packFluidKernel(const FluidView V, std::uint32_t n, const PackedFluid Q) {

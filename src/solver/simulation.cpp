@@ -413,14 +413,10 @@ void Simulation::computeWalls() {
     // skips walls), so its state is wallFinish of an empty sum; skip its neighbour loop. Cells
     // holding any other particle (owned or ghost) are "wet"; the result is the same either way
     const long ncell = static_cast<long>(g.nx) * g.ny * g.nz;
-    wet_cells_.assign(static_cast<std::size_t>(ncell), 0);
+    wet_cells_.resize(static_cast<std::size_t>(ncell));
 #pragma omp parallel for schedule(static)
     for (long c = 0; c < ncell; ++c)
-        for (std::uint32_t k = g.cell_start[c]; k < g.cell_end[c]; ++k)
-            if (p_.kind[g.slot[k]] != kBoundary) {
-                wet_cells_[static_cast<std::size_t>(c)] = 1;
-                break;
-            }
+        wet_cells_[static_cast<std::size_t>(c)] = cellHoldsNonWall(g, p_.kind.data(), static_cast<std::uint32_t>(c));
     const std::uint8_t* wet = wet_cells_.data();
 #pragma omp parallel for schedule(static)
     for (long ii = 0; ii < no; ++ii) {

@@ -5,6 +5,8 @@
 #include <amalgam/deck/deck.hpp>
 #include <amalgam/solver/simulation.hpp>
 
+#include "pool_deck.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <string>
@@ -12,22 +14,8 @@
 using namespace amalgam;
 
 TEST_CASE("the late step time covers the second half of the steps", "[core]") {
-    const std::string deck = R"(
-domain: {dim: 2, lower: [-0.1, -0.1], upper: [1.1, 0.6]}
-gravity: [0, -9.81]
-materials: {water: {rest_density: 1000, sound_speed: 20}}
-bodies:
-  - {name: water, kind: fluid, material: water, shape: {box: {lower: [0, 0], upper: [0.3, 0.3]}}, hydrostatic: true, surface: 0.3}
-  - name: tank
-    kind: boundary
-    material: water
-    shape: {difference: [{box: {lower: [-0.08, -0.08], upper: [1.08, 0.5]}}, {box: {lower: [0, 0], upper: [1.0, 0.55]}}]}
-sph: {dx: 0.02, h_factor: 2.0, kernel: wendland_c2}
-time: {end: 1.0, output_interval: 0}
-output: {dir: parallel_summary_out}
-)";
     Communicator comm;
-    Simulation sim(loadDeckFromString(deck, "parallel_summary.yaml"), comm);
+    Simulation sim(loadDeckFromString(unittest::pool("0.08", "off"), "parallel_summary.yaml"), comm);
     sim.initialize();
     const ParallelSummary none = sim.parallelSummary();
     CHECK(none.step_seconds == 0);

@@ -17,6 +17,7 @@
 
 #include <amalgam/core/types.hpp>
 #include <amalgam/fluid/eos.hpp>
+#include <amalgam/neighbor/cell_grid.hpp>
 #include <amalgam/particles/particles.hpp>
 #include <amalgam/sph/kernel.hpp>
 
@@ -157,6 +158,15 @@ AMALGAM_HD_INLINE void wallPair(const FluidParams& P, const FluidView& V, std::u
     acc.sum_pw += V.p[j] * w;
     acc.sum_rho_r_w += (V.rho[j] * w) * xwj;
     acc.sum_v_w += w * Vec3{V.vx[j], V.vy[j], V.vz[j]};
+}
+
+//! True if cell c of the grid holds a particle that is not a wall ("wet"). A wall particle
+//! with no wet cell around it meets only walls, which wallPair skips: its sum is empty, so the
+//! wall stage may skip its loop (CPU and GPU; `kind` is indexed by particle slot).
+AMALGAM_HD_INLINE bool cellHoldsNonWall(const CellGridView& g, const std::int32_t* kind, std::uint32_t c) {
+    for (std::uint32_t k = g.cell_start[c]; k < g.cell_end[c]; ++k)
+        if (kind[g.slot ? g.slot[k] : k] != kBoundary) return true;
+    return false;
 }
 
 struct WallState {
