@@ -7,14 +7,14 @@
 //!  - CellTasks: a persistent grid of warps walks a task list; a task is <= 32 slots of one
 //!    cell, so a warp's lanes scan identical cell rows (no divergence between cells).
 //!  - CellTasksQueued (forces only): as CellTasks, and the lanes first queue the neighbours
-//!    that pass the cut-off in shared memory and evaluate fluidPair on the queue when a lane's
+//!    that pass the cut-off in shared memory and evaluate fluidPairOf on the queue when a lane's
 //!    queue is full, so the expensive pair body runs with (nearly) all lanes active instead of
 //!    the 15% that pass the cut-off per candidate. The candidates, the cut-off test and the
-//!    order of the pairs per particle are those of forEachNeighbor, so the sums are the same.
+//!    order of the pairs per particle are those of forEachNeighborAt, so the sums are the same.
 //!  - CellTasksPacked (forces only): as CellTasksQueued, and the queued pairs read the neighbour
 //!    from interleaved copies (PackedFluid, filled by packFluid before the pass): x, y, z, m /
 //!    vx, vy, vz, rho / p, kind, material in three 16-byte loads. The same FluidPoint values reach
-//!    fluidPairOf, in the same order.
+//!    fluidPairOf, in the same order (forceBodyQueued with a PackedSource instead of a SoaSource).
 //! Included once per variant translation unit, which defines AMALGAM_NEIGHBOR_KERNELS_FACTORY
 //! and AMALGAM_NEIGHBOR_KERNELS_NAME.
 #pragma once
