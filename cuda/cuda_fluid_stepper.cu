@@ -892,11 +892,11 @@ struct CudaFluidStepper::Impl {
         Scope t(*this, kSolidCorrection);
         sk.correction(sp, fp, solidView(), grid, n32(), solidLoop(), taskList(), stream);
     }
-    void solidForces() {
+    void solidForces(const double* dt_dev, double dt) {
         requireSolids("computeSolidForces");
         requireGrid("computeSolidForces");
         Scope t(*this, kForces);
-        sk.forces(sp, fp, solidView(), grid, n32(), continuity, solidLoop(), taskList(), stream);
+        sk.forces(sp, fp, solidView(), grid, n32(), continuity, dt_dev, dt, solidLoop(), taskList(), stream);
     }
     void solidCorrect(const double* dt_dev, double dt) {
         requireSolids("computeSolidCorrect");
@@ -905,11 +905,11 @@ struct CudaFluidStepper::Impl {
     }
 
     // Simulation::computeForces: with solids the correction pass, then the fused pass.
-    void forces() {
+    void forces(const double* dt_dev, double dt) {
         requireGrid("computeForces");
         if (solids) {
             solidCorrection();
-            solidForces();
+            solidForces(dt_dev, dt);
             return;
         }
         Scope t(*this, kForces);
@@ -961,7 +961,7 @@ struct CudaFluidStepper::Impl {
         // solids: s_half, predicted s* (return-mapped), p*, R* before the walls read p
         if (solids) solidPredict(d_dt, 0, true);
         walls();
-        forces();
+        forces(d_dt, 0);
         finalKick(d_dt, 0);
         if (solids) solidCorrect(d_dt, 0);
         checkInto(1);
@@ -1071,9 +1071,9 @@ struct CudaFluidStepper::Impl {
         if (solids) {
             solidCorrection();
             refreshGhosts(kGroupStress);
-            solidForces();
+            solidForces(half_step ? dt_dev : nullptr, 0);
         } else {
-            forces();
+            forces(nullptr, 0);
         }
     }
 
@@ -1361,7 +1361,7 @@ std::size_t CudaFluidStepper::ownedSize() const { return impl_->n_owned; }
 void CudaFluidStepper::rebuildNeighbors() { impl_->rebuild(false); }
 void CudaFluidStepper::computeDensitySummation() { impl_->density(); }
 void CudaFluidStepper::computeWalls() { impl_->walls(); }
-void CudaFluidStepper::computeForces() { impl_->forces(); }
+void CudaFluidStepper::computeForces(double dt) { impl_->forces(nullptr, dt); }
 void CudaFluidStepper::kickDrift(double dt) { impl_->kickDrift(nullptr, dt); }
 void CudaFluidStepper::finalKick(double dt) { impl_->finalKick(nullptr, dt); }
 
@@ -1374,7 +1374,7 @@ void CudaFluidStepper::evaluate() {
 bool CudaFluidStepper::hasSolids() const { return impl_->solids; }
 void CudaFluidStepper::computeSolidPredict(double dt) { impl_->solidPredict(nullptr, dt, dt > 0); }
 void CudaFluidStepper::computeSolidCorrection() { impl_->solidCorrection(); }
-void CudaFluidStepper::computeSolidForces() { impl_->solidForces(); }
+void CudaFluidStepper::computeSolidForces(double dt) { impl_->solidForces(nullptr, dt); }
 void CudaFluidStepper::computeSolidCorrect(double dt) { impl_->solidCorrect(nullptr, dt); }
 
 void CudaFluidStepper::downloadHalfStepDensity(std::vector<real>& rho_half) const {

@@ -63,15 +63,21 @@ __global__ void __launch_bounds__(kSolidBlock)
 
 __global__ void __launch_bounds__(kSolidBlock)
     solidForcePerParticle(const __grid_constant__ SolidStageParams P, const __grid_constant__ FluidParams F,
-                          const SolidStageView A, const CellGridView g, std::uint32_t n, bool continuity) {
+                          const SolidStageView A, const CellGridView g, std::uint32_t n, bool continuity,
+                          const double* dt_dev, double dt) {
     const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
-    if (i < n) solidForceBody(P, F, A, g, A.V.x, A.V.y, A.V.z, continuity, i);
+    const real d = static_cast<real>(stepDt(dt_dev, dt));
+    if (i < n) solidForceBody(P, F, A, g, A.V.x, A.V.y, A.V.z, continuity, d, i);
 }
 
 __global__ void __launch_bounds__(kSolidBlock)
     solidForceTasks(const __grid_constant__ SolidStageParams P, const __grid_constant__ FluidParams F,
-                    const SolidStageView A, const CellGridView g, const TaskList T, bool continuity) {
-    forEachTask(T, [&](std::uint32_t i, std::uint32_t) { solidForceBody(P, F, A, g, A.V.x, A.V.y, A.V.z, continuity, i); });
+                    const SolidStageView A, const CellGridView g, const TaskList T, bool continuity,
+                    const double* dt_dev, double dt) {
+    const real d = static_cast<real>(stepDt(dt_dev, dt));
+    forEachTask(T, [&](std::uint32_t i, std::uint32_t) {
+        solidForceBody(P, F, A, g, A.V.x, A.V.y, A.V.z, continuity, d, i);
+    });
 }
 
 // ---------------------------------------------------------------- launchers
@@ -103,13 +109,14 @@ void launchSolidCorrection(const SolidStageParams& P, const FluidParams& F, cons
 }
 
 void launchSolidForces(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A, const CellGridView& g,
-                       std::uint32_t n, bool continuity, LoopMode mode, const TaskList& T, cudaStream_t s) {
+                       std::uint32_t n, bool continuity, const double* dt_dev, double dt, LoopMode mode,
+                       const TaskList& T, cudaStream_t s) {
     if (n == 0) return;
     if (mode == LoopMode::PerParticle) {
-        solidForcePerParticle<<<gridFor(n, kSolidBlock), kSolidBlock, 0, s>>>(P, F, A, g, n, continuity);
+        solidForcePerParticle<<<gridFor(n, kSolidBlock), kSolidBlock, 0, s>>>(P, F, A, g, n, continuity, dt_dev, dt);
     } else {
         static const unsigned int blocks = persistentBlocks(solidForceTasks, kSolidBlock);
-        solidForceTasks<<<blocks, kSolidBlock, 0, s>>>(P, F, A, g, T, continuity);
+        solidForceTasks<<<blocks, kSolidBlock, 0, s>>>(P, F, A, g, T, continuity, dt_dev, dt);
     }
     AMALGAM_CUDA_LAUNCHED("solid forces");
 }

@@ -68,6 +68,12 @@ materials:               # name -> properties. Required: at least one. Names: le
                               # exact for linear fields also at free surfaces, so a rigid rotation strains
                               # nothing and a thin plate keeps its bending stiffness. Default true;
                               # false: the plain SPH sums (falls back to them where M is near singular)
+      wall_friction_angle: 0  # Coulomb friction of this solid against wall particles [degrees]; 0 = off
+                              # (default). Not in the paper: a boundary condition for rough floors. Where
+                              # a wall pushes a solid particle with normal acceleration a_n, the wall
+                              # traction tangential to that push is held to tan(angle) |a_n| (the
+                              # deviatoric wall stress counts towards it), and a particle that this
+                              # bound can stop within the step sticks. Allowed: [0, 89]
 
 bodies:                  # the scene: a list of bodies, sampled on a lattice of spacing sph.dx at
                          # domain.lower + (i + 1/2) dx. Where bodies overlap, the earlier one in this

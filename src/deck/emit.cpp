@@ -153,7 +153,8 @@ std::string resolvedYaml(const Config& c) {
                << "      plasticity: " << yn(sc.plasticity) << "\n"
                << "      tension_cracking: " << yn(sc.tension_cracking) << "\n"
                << "      stress_scaling: " << yn(sc.stress_scaling) << "\n"
-               << "      kernel_correction: " << yn(sc.kernel_correction) << "\n";
+               << "      kernel_correction: " << yn(sc.kernel_correction) << "\n"
+               << "      wall_friction_angle: " << formatReal(sc.wall_friction_angle) << "\n";
         }
     }
     os << "bodies:\n";

@@ -506,6 +506,7 @@ SolidMaterialConfig readSolid(Section& sv, int dim) {
     sc.tension_cracking = sv.boolean("tension_cracking", sc.tension_cracking);
     sc.stress_scaling = sv.boolean("stress_scaling", sc.stress_scaling);
     sc.kernel_correction = sv.boolean("kernel_correction", sc.kernel_correction);
+    sc.wall_friction_angle = sv.number("wall_friction_angle", sc.wall_friction_angle, interval(0, false, 89, false));
     return sc;
 }
 

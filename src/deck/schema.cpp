@@ -23,7 +23,7 @@ const std::vector<SectionSchema>& schema() {
         {"materials.<name>", {"rest_density", "sound_speed", "viscosity", "gamma", "solid"}},
         {"materials.<name>.solid", {"preset", "youngs_modulus", "poisson_ratio", "friction_angle", "dilatancy_angle",
                                     "cohesion", "cone", "plasticity", "tension_cracking", "stress_scaling",
-                                    "kernel_correction"}},
+                                    "kernel_correction", "wall_friction_angle"}},
         {"bodies[]", {"name", "kind", "material", "shape", "velocity", "hydrostatic", "surface", "fixed"}},
         {"bodies[].shape", {"box", "sphere", "cylinder", "union", "difference"}},
         {"bodies[].shape.box", {"lower", "upper"}},

@@ -33,14 +33,14 @@ std::size_t CudaFluidStepper::ownedSize() const { return 0; }
 void CudaFluidStepper::rebuildNeighbors() {}
 void CudaFluidStepper::computeDensitySummation() {}
 void CudaFluidStepper::computeWalls() {}
-void CudaFluidStepper::computeForces() {}
+void CudaFluidStepper::computeForces(double) {}
 void CudaFluidStepper::kickDrift(double) {}
 void CudaFluidStepper::finalKick(double) {}
 void CudaFluidStepper::evaluate() {}
 bool CudaFluidStepper::hasSolids() const { return false; }
 void CudaFluidStepper::computeSolidPredict(double) {}
 void CudaFluidStepper::computeSolidCorrection() {}
-void CudaFluidStepper::computeSolidForces() {}
+void CudaFluidStepper::computeSolidForces(double) {}
 void CudaFluidStepper::computeSolidCorrect(double) {}
 void CudaFluidStepper::downloadHalfStepDensity(std::vector<real>& rho_half) const { rho_half.clear(); }
 CheckResult CudaFluidStepper::check() { return {}; }

@@ -444,7 +444,7 @@ void Simulation::computeSolidPredict(const real* rho_half, real hdt) {
     t_.solid += now() - t0;
 }
 
-void Simulation::computeForces() {
+void Simulation::computeForces(double dt) {
     if (solids_) {
         const CellGridView g = cells_.indexView();
         // kernel correction B = M^-1 of the solids (positions, masses, densities of this state)
@@ -457,7 +457,7 @@ void Simulation::computeForces() {
         refreshGhosts(kSolidForceGhostReads);
         const double t1 = now();
         solid_.forces(p_, fp_, g, cells_.sortedX(), cells_.sortedY(), cells_.sortedZ(),
-                      cfg_.sph.density == DensityMethod::Continuity);
+                      cfg_.sph.density == DensityMethod::Continuity, static_cast<real>(dt));
         t_.forces += now() - t1;
         return;
     }
@@ -689,7 +689,7 @@ void Simulation::step() {
     // solids: s_half, predicted s* (return-mapped), p*, R* before the walls read p
     if (solids_) computeSolidPredict(rhoh_.data(), hdt);
     computeWalls();
-    computeForces();
+    computeForces(dt);
 
     const double t1 = now();
 #pragma omp parallel for schedule(static)

@@ -58,6 +58,7 @@ SolidStageParams makeSolidStageParams(const Config& cfg, const Kernel& kernel) {
         if (mc.solid.enabled) {
             s.mat[m] = solidParamsOf(mc.solid, s.dim);
             s.correct[m] = mc.solid.kernel_correction;
+            s.wall_mu[m] = static_cast<real>(std::tan(solid::degToRad(mc.solid.wall_friction_angle)));
             s.any_solid = true;
         }
     }
@@ -133,14 +134,15 @@ std::size_t SolidStages::correction(Particles& p, const FluidParams& F, const Ce
 }
 
 void SolidStages::forces(Particles& p, const FluidParams& F, const CellGridView& g, const real* xs, const real* ys,
-                         const real* zs, bool continuity) {
+                         const real* zs, bool continuity, real dt) {
     requireAllocated(p);
     const long n = static_cast<long>(p.n_owned);
     lam_.resize(p.n_owned);
     const SolidStageView A = stageView(p);
     const SolidStageParams& P = prm_;
 #pragma omp parallel for schedule(dynamic, 256)
-    for (long ii = 0; ii < n; ++ii) solidForceBody(P, F, A, g, xs, ys, zs, continuity, static_cast<std::uint32_t>(ii));
+    for (long ii = 0; ii < n; ++ii)
+        solidForceBody(P, F, A, g, xs, ys, zs, continuity, dt, static_cast<std::uint32_t>(ii));
 }
 
 void SolidStages::correct(Particles& p, const FluidParams& F, real hdt, real dt) {

@@ -280,8 +280,10 @@ TEST_CASE("GPU solid stages (predict, walls, correction, forces, correct) match 
                 checkDiff(ctx + " correction", diffCorrection(gp, c), tol);
                 if (walls) checkDiff(ctx + " correction", diffStress(gp, c, Only::Boundary), tol);
 
-                st.forces(c, F, cells.indexView(), cells.sortedX(), cells.sortedY(), cells.sortedZ(), continuity);
-                g.computeSolidForces();
+                // inside the step: the wall friction of the sand (dt > 0) acts here too
+                st.forces(c, F, cells.indexView(), cells.sortedX(), cells.sortedY(), cells.sortedZ(), continuity,
+                          static_cast<real>(dt));
+                g.computeSolidForces(dt);
                 g.download(gp);
                 checkDiff(ctx + " forces", diffVector("a", gp, c, &Particles::ax, &Particles::ay, &Particles::az),
                           tol);

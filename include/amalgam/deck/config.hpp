@@ -42,6 +42,7 @@ struct SolidMaterialConfig {
     bool tension_cracking{false}; //!< solid.tension_cracking: return mapping (9)-(10)
     bool stress_scaling{false};   //!< solid.stress_scaling: return mapping (11)-(13)
     bool kernel_correction{true}; //!< solid.kernel_correction: first-order kernel gradient correction (velocity gradient, stress terms)
+    real wall_friction_angle{0};  //!< solid.wall_friction_angle: Coulomb friction against walls [degrees], 0 = off
 };
 
 struct MaterialConfig {

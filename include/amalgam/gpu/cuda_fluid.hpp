@@ -174,8 +174,9 @@ public:
     void computeDensitySummation();   //!< rho of fluid = m W(0) + sum densityPair
     void computeWalls();              //!< fluid p from the EOS, then Adami walls (p, rho, m, v_noslip)
     //! a, drho of fluid (0 for walls); with solids Simulation::computeForces: the correction
-    //! pass (computeSolidCorrection) and the fused pass (computeSolidForces).
-    void computeForces();
+    //! pass (computeSolidCorrection) and the fused pass (computeSolidForces). dt: the step's,
+    //! after kickDrift(dt) (0: an evaluation; solids' wall friction acts only within a step).
+    void computeForces(double dt = 0);
     //! First half of step(): vh, rhoh, x, predicted v, rho (fluids and solids move; fixed
     //! solids integrate their density only).
     void kickDrift(double dt);
@@ -190,7 +191,8 @@ public:
     //! dt > 0: after kickDrift(dt) and the rebuild, with kickDrift's half-step density.
     void computeSolidPredict(double dt);
     void computeSolidCorrection(); //!< stage 2a: B of solids, Shepard wall stress
-    void computeSolidForces();     //!< stage 2b: the fused pass (a, drho of all; ds, lambda of solids)
+    //! Stage 2b: the fused pass (a, drho of all; ds, lambda of solids); dt as computeForces's.
+    void computeSolidForces(double dt = 0);
     void computeSolidCorrect(double dt); //!< stage 3, after finalKick(dt): s, p, eps_p, yielded
     //! The half-step density of the last kickDrift (device order), as Simulation's rhoh: every
     //! slot, ghosts included (unlike download(), which keeps the owned ones).

@@ -153,7 +153,7 @@ public:
     //! Solid stage 1 (predict; hdt = 0 without a step): pressure, s*, R of owned solids.
     void computeSolidPredict(const real* rho_half, real hdt);
     //! Forces. With solids: the kernel-correction pass, then one fused pass (solid_stages.hpp).
-    void computeForces();
+    void computeForces(double dt = 0); // dt: the step's (0: an evaluation; solids' wall friction needs it)
     double computeTimeStep(std::string& limiter) const;
 
     //! Writes a viewing output now.

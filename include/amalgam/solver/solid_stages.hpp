@@ -68,6 +68,9 @@ struct SolidStageParams {
     bool is_solid[kMaxMaterials]{};
     solid::SolidParams mat[kMaxMaterials];
     bool correct[kMaxMaterials]{}; //!< kernel gradient correction on for the material
+    //! Coulomb friction coefficient tan(wall_friction_angle) of the material against walls
+    //! (0 = off; applied by wallFriction in the force pass).
+    real wall_mu[kMaxMaterials]{};
     //! The correction is applied where det(M) exceeds this; makeSolidStageParams sets 0.05 in
     //! 2D, 0.01 in 3D. On a lattice at h = 1.3 dx (Wendland C2) det(M) is 0.95 / 0.94 inside,
     //! 0.37 / 0.29 at a flat surface, 0.13 / 0.023 at a corner (2D / 3D); 0 with fewer
@@ -205,7 +208,32 @@ AMALGAM_HD_INLINE bool correctionMatrix(const SymTensor3& M, int dim, real min_d
 struct SolidForceAccum {
     FluidAccum f;   //!< acceleration (without gravity) and density rate
     Mat3 L;         //!< velocity gradient, uncorrected sum (solids only; times B_i afterwards)
+    Vec3 wall_push; //!< solids: the walls' pressure terms (the normal push of the walls)
+    Vec3 wall_shear; //!< solids: the walls' deviatoric stress terms (the base traction they carry)
 };
+
+//! Coulomb friction of a solid particle against the walls (deck solid.wall_friction_angle; not
+//! in the paper: a boundary condition for rough floors). `push` is the walls' normal push
+//! (acceleration), `shear` the part of the acceleration that the deviatoric wall stress terms
+//! already give, `a` the whole acceleration, `v_half` the velocity of the step's half kick.
+//! The wall traction tangential to n = push/|push| is held to mu |push|: the friction adds at
+//! most (mu |push| - |shear_t|)+ against the tangential velocity that the particle would have
+//! at the next half step, v_half + dt a, and stops it where that bound allows (stick) instead of
+//! reversing it. Returns the friction acceleration (0 where no wall pushes).
+AMALGAM_HD_INLINE Vec3 wallFriction(real mu, const Vec3& push, const Vec3& shear, const Vec3& a, const Vec3& v_half,
+                                    real dt) {
+    const real pn = std::sqrt(norm2(push));
+    if (!(mu > 0) || !(dt > 0) || !(pn > 0)) return Vec3{0, 0, 0};
+    const Vec3 n = (real(1) / pn) * push;
+    const Vec3 trial = v_half + dt * a;
+    const Vec3 vt = trial - dot(trial, n) * n;
+    const Vec3 st = shear - dot(shear, n) * n;
+    const real budget = mu * pn - std::sqrt(norm2(st));
+    if (!(budget > 0)) return Vec3{0, 0, 0};
+    const real vtn = std::sqrt(norm2(vt));
+    if (vtn <= budget * dt) return (real(-1) / dt) * vt; // stick: no tangential motion at the next half step
+    return (-budget / vtn) * vt;                         // slide: the remaining Coulomb traction
+}
 
 //! Stage 2b's contribution of neighbour j to particle i of any kind that moves or carries
 //! stress (fluid, solid, fixed solid). `bi` is B_i (identity for non-solids).
@@ -234,10 +262,17 @@ AMALGAM_HD_INLINE void solidForcePair(const FluidParams& F, const SolidStagePara
         const real pi_c = wall_j && pi < 0 ? real(0) : pi, pj_c = wall_j && pj < 0 ? real(0) : pj;
         acc.f.a += (mj * inv2i) * (pi * gw - pi_c * gi) + (mj * inv2j) * (pj * gw - pj_c * gj);
         const SymTensor3 si = s.get(i);
-        acc.f.a += (mj * inv2i) * (si * gi);
+        const Vec3 si_term = (mj * inv2i) * (si * gi);
+        acc.f.a += si_term;
         // a wall carries the deviatoric stress extrapolated from its solid neighbours (stage 2a):
         // the shear traction of the base reaches the solid (base friction)
-        acc.f.a += (mj * inv2j) * (s.get(j) * gj);
+        const Vec3 sj_term = (mj * inv2j) * (s.get(j) * gj);
+        acc.f.a += sj_term;
+        if (wall_j) {
+            // with the -(p_i/rho_i^2 + p_j/rho_j^2) gw of fluidPair, the wall's net pressure term
+            acc.wall_push += real(-1) * ((mj * inv2i * pi_c) * gi + (mj * inv2j * pj_c) * gj);
+            acc.wall_shear += si_term + sj_term;
+        }
         if (solid_j && S.pair.as_eps > 0) {
             const real f = solid::artificialStressFactor(F.kernel.W(r), S.pair.w_dx, S.pair.as_n);
             acc.f.a += (mj * f) * (solid::symAdd(R.get(i), R.get(j)) * gw);
@@ -348,9 +383,11 @@ AMALGAM_HD_INLINE bool solidCorrectionBody(const SolidStageParams& P, const Flui
 
 //! Stage 2b, particle i of any kind: a (with gravity; 0 for walls and fixed solids), drho
 //! (fluids when `continuity`; solids always), and for solids ds and the multiplier.
+//! `dt` is the step's (0 for an evaluation without a step): the wall friction of a solid needs
+//! it, and reads the previous acceleration (still in a) to recover the half-kick velocity.
 AMALGAM_HD_INLINE void solidForceBody(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
                                       const CellGridView& g, const real* xs, const real* ys, const real* zs,
-                                      bool continuity, std::uint32_t i) {
+                                      bool continuity, real dt, std::uint32_t i) {
     const std::int32_t k = A.V.kind[i];
     A.W.lam[i] = 0;
     if (!hasOwnDensity(k)) {
@@ -360,9 +397,18 @@ AMALGAM_HD_INLINE void solidForceBody(const SolidStageParams& P, const FluidPara
     }
     const SolidForceAccum acc = solidForceSum(F, P, A.V, A.S.s, A.S.R, A.S.B, g, xs, ys, zs, i);
     if (movesKind(k)) {
-        A.ax[i] = acc.f.a.x + F.g.x;
-        A.ay[i] = acc.f.a.y + F.g.y;
-        A.az[i] = P.dim == 3 ? acc.f.a.z + F.g.z : real(0);
+        Vec3 a{acc.f.a.x + F.g.x, acc.f.a.y + F.g.y, P.dim == 3 ? acc.f.a.z + F.g.z : real(0)};
+        const real mu = solid::isSolidKind(k) ? P.wall_mu[A.V.material[i]] : real(0);
+        if (mu > 0 && dt > 0) {
+            // Simulation::step: v (predicted) = v_half + dt/2 a_old
+            const real hdt = real(0.5) * dt;
+            const Vec3 v_half{A.V.vx[i] - hdt * A.ax[i], A.V.vy[i] - hdt * A.ay[i], A.V.vz[i] - hdt * A.az[i]};
+            a += wallFriction(mu, acc.wall_push, acc.wall_shear, a, v_half, dt);
+            if (P.dim != 3) a.z = 0;
+        }
+        A.ax[i] = a.x;
+        A.ay[i] = a.y;
+        A.az[i] = a.z;
     } else {
         A.ax[i] = A.ay[i] = A.az[i] = 0;
     }
@@ -420,9 +466,10 @@ public:
     //! Stage 2 over every owned particle (fluids too: they feel the solids' stress). Writes
     //! a (with gravity; 0 for walls and fixed solids), drho (fluids when `continuity`; solids
     //! always: they integrate their density whatever sph.density says), ds and the multiplier
-    //! of solids. Ghosts must hold the kGroupStress and force groups.
+    //! of solids. Ghosts must hold the kGroupStress and force groups. dt: the step's, when
+    //! called inside it after the kick and drift (0 = an evaluation: no wall friction).
     void forces(Particles& p, const FluidParams& F, const CellGridView& g, const real* xs, const real* ys,
-                const real* zs, bool continuity);
+                const real* zs, bool continuity, real dt = 0);
 
     //! Stage 3 over the owned solids, after the caller's second kick set rho (and v).
     //! Writes s, p, eps_p, yielded. The caller marks kGroupStress | kGroupPressure modified.
