@@ -20,6 +20,7 @@ materials:
     rest_density: 2200
     solid:
       preset: wet_sand           # E = 3.537e5 Pa, nu = 0.3, phi = 30 deg, cohesion 1 kPa (overridden)
+      wall_friction_angle: 30    # the rough floor of the dry columns (Coulomb friction on the walls)
       cohesion: 200
 bodies:
   - name: column
