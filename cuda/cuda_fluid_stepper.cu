@@ -689,7 +689,10 @@ struct CudaFluidStepper::Impl {
                               rf[fAX],
                               rf[fAY],
                               rf[fAZ],
-                              rf[fDRHO]};
+                              rf[fDRHO],
+                              vhx,
+                              vhy,
+                              vhz};
     }
     //! The packed copies exist only where the fluid force pass reads them.
     bool usesPacked() const { return opt.loop == LoopMode::CellTasksPacked && !solids; }
@@ -1383,6 +1386,20 @@ void CudaFluidStepper::downloadHalfStepDensity(std::vector<real>& rho_half) cons
     if (s.n == 0) return;
     AMALGAM_CUDA_CHECK(
         cudaMemcpyAsync(rho_half.data(), s.rhoh, s.n * sizeof(real), cudaMemcpyDeviceToHost, s.stream));
+    AMALGAM_CUDA_CHECK(cudaStreamSynchronize(s.stream));
+}
+
+void CudaFluidStepper::downloadHalfStepVelocity(std::vector<real>& vx, std::vector<real>& vy,
+                                                std::vector<real>& vz) const {
+    Impl& s = *impl_;
+    std::vector<real>* out[3] = {&vx, &vy, &vz};
+    const real* src[3] = {s.vhx, s.vhy, s.vhz};
+    for (int k = 0; k < 3; ++k) {
+        out[k]->assign(s.n, real(0));
+        if (s.n > 0)
+            AMALGAM_CUDA_CHECK(cudaMemcpyAsync(out[k]->data(), src[k], s.n * sizeof(real), cudaMemcpyDeviceToHost,
+                                               s.stream));
+    }
     AMALGAM_CUDA_CHECK(cudaStreamSynchronize(s.stream));
 }
 

@@ -28,6 +28,8 @@ materials:
       wall_friction_angle: 30     # the rough floor: Coulomb friction of the sand on the wall particles
                                   # (not in the paper; inputs/reference.yaml). Without it the front is a
                                   # one-particle sheet of cracked sand (p = 0, so s = 0) that slides on
+                                  # with only the artificial viscosity against it (runout +24 % at the
+                                  # deck's r0/dx = 20 instead of +4 %)
 bodies:
   - name: column
     kind: solid

@@ -20,9 +20,8 @@ materials:
     solid:
       preset: dry_sand_30          # E = 3.537e5 Pa, nu = 0.3, phi = 30 deg, psi = 0, no cohesion
       tension_cracking: false
-      wall_friction_angle: 30     # the rough floor: Coulomb friction of the sand on the wall particles
-                                  # (not in the paper; inputs/reference.yaml). Without it the front is a
-                                  # one-particle sheet of cracked sand (p = 0, so s = 0) that slides on
+      wall_friction_angle: 30     # the rough floor of the decks with tension cracking (Coulomb friction
+                                  # on the wall particles; not in the paper, inputs/reference.yaml)
 bodies:
   - name: column
     kind: solid

@@ -43,6 +43,12 @@ void CudaFluidStepper::computeSolidCorrection() {}
 void CudaFluidStepper::computeSolidForces(double) {}
 void CudaFluidStepper::computeSolidCorrect(double) {}
 void CudaFluidStepper::downloadHalfStepDensity(std::vector<real>& rho_half) const { rho_half.clear(); }
+void CudaFluidStepper::downloadHalfStepVelocity(std::vector<real>& vx, std::vector<real>& vy,
+                                                std::vector<real>& vz) const {
+    vx.clear();
+    vy.clear();
+    vz.clear();
+}
 CheckResult CudaFluidStepper::check() { return {}; }
 StepMaxima CudaFluidStepper::maxima() { return {}; }
 double CudaFluidStepper::computeTimeStep(std::string&) { return 0; }

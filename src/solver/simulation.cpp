@@ -446,6 +446,8 @@ void Simulation::computeSolidPredict(const real* rho_half, real hdt) {
 
 void Simulation::computeForces(double dt) {
     if (solids_) {
+        // inside a step: the half-kick velocity of the owned slots (the wall friction reads it)
+        const real* vh[3] = {vhx_.data(), vhy_.data(), vhz_.data()};
         const CellGridView g = cells_.indexView();
         // kernel correction B = M^-1 of the solids (positions, masses, densities of this state)
         refreshGhosts(kSolidCorrectionGhostReads);
@@ -457,7 +459,8 @@ void Simulation::computeForces(double dt) {
         refreshGhosts(kSolidForceGhostReads);
         const double t1 = now();
         solid_.forces(p_, fp_, g, cells_.sortedX(), cells_.sortedY(), cells_.sortedZ(),
-                      cfg_.sph.density == DensityMethod::Continuity, static_cast<real>(dt));
+                      cfg_.sph.density == DensityMethod::Continuity, static_cast<real>(dt),
+                      dt > 0 ? vh : nullptr);
         t_.forces += now() - t1;
         return;
     }

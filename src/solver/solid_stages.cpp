@@ -134,11 +134,16 @@ std::size_t SolidStages::correction(Particles& p, const FluidParams& F, const Ce
 }
 
 void SolidStages::forces(Particles& p, const FluidParams& F, const CellGridView& g, const real* xs, const real* ys,
-                         const real* zs, bool continuity, real dt) {
+                         const real* zs, bool continuity, real dt, const real* const* vh) {
     requireAllocated(p);
     const long n = static_cast<long>(p.n_owned);
     lam_.resize(p.n_owned);
-    const SolidStageView A = stageView(p);
+    SolidStageView A = stageView(p);
+    if (vh) {
+        A.vhx = vh[0];
+        A.vhy = vh[1];
+        A.vhz = vh[2];
+    }
     const SolidStageParams& P = prm_;
 #pragma omp parallel for schedule(dynamic, 256)
     for (long ii = 0; ii < n; ++ii)

@@ -248,9 +248,11 @@ TEST_CASE("GPU solid stages (predict, walls, correction, forces, correct) match 
                 g.rebuildNeighbors();
                 Particles gp;
                 g.download(gp);
-                std::vector<real> rho_half;
+                std::vector<real> rho_half, vh[3];
                 g.downloadHalfStepDensity(rho_half);
                 REQUIRE(rho_half.size() == gp.n_owned);
+                g.downloadHalfStepVelocity(vh[0], vh[1], vh[2]);
+                const real* vhp[3] = {vh[0].data(), vh[1].data(), vh[2].data()};
                 sim->particles() = gp;
                 sim->rebuildNeighbors();
                 Particles& c = sim->particles();
@@ -282,7 +284,7 @@ TEST_CASE("GPU solid stages (predict, walls, correction, forces, correct) match 
 
                 // inside the step: the wall friction of the sand (dt > 0) acts here too
                 st.forces(c, F, cells.indexView(), cells.sortedX(), cells.sortedY(), cells.sortedZ(), continuity,
-                          static_cast<real>(dt));
+                          static_cast<real>(dt), vhp);
                 g.computeSolidForces(dt);
                 g.download(gp);
                 checkDiff(ctx + " forces", diffVector("a", gp, c, &Particles::ax, &Particles::ay, &Particles::az),

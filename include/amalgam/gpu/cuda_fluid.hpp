@@ -197,6 +197,8 @@ public:
     //! The half-step density of the last kickDrift (device order), as Simulation's rhoh: every
     //! slot, ghosts included (unlike download(), which keeps the owned ones).
     void downloadHalfStepDensity(std::vector<real>& rho_half) const;
+    //! The half-kick velocity of the last kickDrift (device order, every slot), as Simulation's vh.
+    void downloadHalfStepVelocity(std::vector<real>& vx, std::vector<real>& vy, std::vector<real>& vz) const;
 
     //! Run-time check over owned particles (synchronises).
     CheckResult check();

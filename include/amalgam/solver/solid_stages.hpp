@@ -336,6 +336,9 @@ struct SolidStageView {
     SolidScratchView W;        //!< per-step scratch
     real* p;                   //!< the pressure array of V.p (predict and correct write it)
     real *ax, *ay, *az, *drho; //!< the force pass's outputs
+    //! The velocity of the step's half kick (owned slots), which the wall friction reads in the
+    //! force pass of a step; null outside a step.
+    const real *vhx{nullptr}, *vhy{nullptr}, *vhz{nullptr};
 };
 
 //! Stage 1, particle i (solids; other kinds only clear their half-step yield flag).
@@ -384,7 +387,7 @@ AMALGAM_HD_INLINE bool solidCorrectionBody(const SolidStageParams& P, const Flui
 //! Stage 2b, particle i of any kind: a (with gravity; 0 for walls and fixed solids), drho
 //! (fluids when `continuity`; solids always), and for solids ds and the multiplier.
 //! `dt` is the step's (0 for an evaluation without a step): the wall friction of a solid needs
-//! it, and reads the previous acceleration (still in a) to recover the half-kick velocity.
+//! it and the half-kick velocity A.vh* (null outside a step: no friction).
 AMALGAM_HD_INLINE void solidForceBody(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
                                       const CellGridView& g, const real* xs, const real* ys, const real* zs,
                                       bool continuity, real dt, std::uint32_t i) {
@@ -399,10 +402,8 @@ AMALGAM_HD_INLINE void solidForceBody(const SolidStageParams& P, const FluidPara
     if (movesKind(k)) {
         Vec3 a{acc.f.a.x + F.g.x, acc.f.a.y + F.g.y, P.dim == 3 ? acc.f.a.z + F.g.z : real(0)};
         const real mu = solid::isSolidKind(k) ? P.wall_mu[A.V.material[i]] : real(0);
-        if (mu > 0 && dt > 0) {
-            // Simulation::step: v (predicted) = v_half + dt/2 a_old
-            const real hdt = real(0.5) * dt;
-            const Vec3 v_half{A.V.vx[i] - hdt * A.ax[i], A.V.vy[i] - hdt * A.ay[i], A.V.vz[i] - hdt * A.az[i]};
+        if (mu > 0 && dt > 0 && A.vhx) {
+            const Vec3 v_half{A.vhx[i], A.vhy[i], A.vhz[i]};
             a += wallFriction(mu, acc.wall_push, acc.wall_shear, a, v_half, dt);
             if (P.dim != 3) a.z = 0;
         }
@@ -467,9 +468,10 @@ public:
     //! a (with gravity; 0 for walls and fixed solids), drho (fluids when `continuity`; solids
     //! always: they integrate their density whatever sph.density says), ds and the multiplier
     //! of solids. Ghosts must hold the kGroupStress and force groups. dt: the step's, when
-    //! called inside it after the kick and drift (0 = an evaluation: no wall friction).
+    //! called inside it after the kick and drift, with the half-kick velocity of the owned
+    //! slots in vh[3] (dt = 0 or vh null: an evaluation, no wall friction).
     void forces(Particles& p, const FluidParams& F, const CellGridView& g, const real* xs, const real* ys,
-                const real* zs, bool continuity, real dt = 0);
+                const real* zs, bool continuity, real dt = 0, const real* const* vh = nullptr);
 
     //! Stage 3 over the owned solids, after the caller's second kick set rho (and v).
     //! Writes s, p, eps_p, yielded. The caller marks kGroupStress | kGroupPressure modified.
