@@ -1380,27 +1380,25 @@ void CudaFluidStepper::computeSolidCorrection() { impl_->solidCorrection(); }
 void CudaFluidStepper::computeSolidForces(double dt) { impl_->solidForces(nullptr, dt); }
 void CudaFluidStepper::computeSolidCorrect(double dt) { impl_->solidCorrect(nullptr, dt); }
 
+namespace {
+// Owned and ghost slots [0, n) of a device array into `out` (synchronises).
+void downloadSlots(const real* src, std::size_t n, cudaStream_t stream, std::vector<real>& out) {
+    out.assign(n, real(0));
+    if (n > 0) AMALGAM_CUDA_CHECK(cudaMemcpyAsync(out.data(), src, n * sizeof(real), cudaMemcpyDeviceToHost, stream));
+    AMALGAM_CUDA_CHECK(cudaStreamSynchronize(stream));
+}
+} // namespace
+
 void CudaFluidStepper::downloadHalfStepDensity(std::vector<real>& rho_half) const {
-    Impl& s = *impl_;
-    rho_half.assign(s.n, real(0));
-    if (s.n == 0) return;
-    AMALGAM_CUDA_CHECK(
-        cudaMemcpyAsync(rho_half.data(), s.rhoh, s.n * sizeof(real), cudaMemcpyDeviceToHost, s.stream));
-    AMALGAM_CUDA_CHECK(cudaStreamSynchronize(s.stream));
+    downloadSlots(impl_->rhoh, impl_->n, impl_->stream, rho_half);
 }
 
 void CudaFluidStepper::downloadHalfStepVelocity(std::vector<real>& vx, std::vector<real>& vy,
                                                 std::vector<real>& vz) const {
-    Impl& s = *impl_;
-    std::vector<real>* out[3] = {&vx, &vy, &vz};
-    const real* src[3] = {s.vhx, s.vhy, s.vhz};
-    for (int k = 0; k < 3; ++k) {
-        out[k]->assign(s.n, real(0));
-        if (s.n > 0)
-            AMALGAM_CUDA_CHECK(cudaMemcpyAsync(out[k]->data(), src[k], s.n * sizeof(real), cudaMemcpyDeviceToHost,
-                                               s.stream));
-    }
-    AMALGAM_CUDA_CHECK(cudaStreamSynchronize(s.stream));
+    const Impl& s = *impl_;
+    downloadSlots(s.vhx, s.n, s.stream, vx);
+    downloadSlots(s.vhy, s.n, s.stream, vy);
+    downloadSlots(s.vhz, s.n, s.stream, vz);
 }
 
 CheckResult CudaFluidStepper::check() {

@@ -236,11 +236,12 @@ AMALGAM_HD_INLINE Vec3 wallFriction(real mu, const Vec3& push, const Vec3& shear
 }
 
 //! Stage 2b's contribution of neighbour j to particle i of any kind that moves or carries
-//! stress (fluid, solid, fixed solid). `bi` is B_i (identity for non-solids).
+//! stress (fluid, solid, fixed solid). `bi` is B_i (identity for non-solids); `friction_i`:
+//! particle i's material has wall friction (the wall terms are then also summed apart).
 AMALGAM_HD_INLINE void solidForcePair(const FluidParams& F, const SolidStageParams& S, const FluidView& V,
                                       const solid::SymField& s, const solid::SymField& R, const solid::SymField& B,
-                                      std::uint32_t i, bool solid_i, const SymTensor3& bi, std::uint32_t j,
-                                      const Vec3& xij, real r2, SolidForceAccum& acc) {
+                                      std::uint32_t i, bool solid_i, const SymTensor3& bi, bool friction_i,
+                                      std::uint32_t j, const Vec3& xij, real r2, SolidForceAccum& acc) {
     // continuity, pressure (plain), artificial and laminar viscosity
     fluidPair(F, V, i, j, xij, r2, acc.f);
     const std::int32_t kj = V.kind[j];
@@ -268,7 +269,7 @@ AMALGAM_HD_INLINE void solidForcePair(const FluidParams& F, const SolidStagePara
         // the shear traction of the base reaches the solid (base friction)
         const Vec3 sj_term = (mj * inv2j) * (s.get(j) * gj);
         acc.f.a += sj_term;
-        if (wall_j) {
+        if (wall_j && friction_i) {
             // with the -(p_i/rho_i^2 + p_j/rho_j^2) gw of fluidPair, the wall's net pressure term
             acc.wall_push += real(-1) * ((mj * inv2i * pi_c) * gi + (mj * inv2j * pj_c) * gj);
             acc.wall_shear += si_term + sj_term;
@@ -304,9 +305,10 @@ AMALGAM_HD_INLINE SolidForceAccum solidForceSum(const FluidParams& F, const Soli
     SolidForceAccum acc;
     const bool solid_i = solid::isSolidKind(V.kind[i]);
     const SymTensor3 bi = solid_i ? B.get(i) : solid::symIdentity();
+    const bool friction_i = solid_i && S.wall_mu[V.material[i]] > 0;
     forEachNeighborAt(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, F.support2,
                       [&](std::uint32_t j, const Vec3& xij, real r2) {
-                          solidForcePair(F, S, V, s, R, B, i, solid_i, bi, j, xij, r2, acc);
+                          solidForcePair(F, S, V, s, R, B, i, solid_i, bi, friction_i, j, xij, r2, acc);
                       });
     if (solid_i) acc.L = solid::matMul(acc.L, solid::toMat3(bi));
     return acc;
