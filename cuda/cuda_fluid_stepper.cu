@@ -98,6 +98,37 @@ __global__ void cellStartEndsKernel(std::uint32_t n, std::uint32_t ncell, int id
     else if (c > last) start[c] = n;
 }
 
+//! Up to kGatherChunk fields gathered by one launch (small scenes: CudaFluidStepper::Impl::FieldReorder).
+constexpr int kGatherChunk = 8;
+struct GatherChunk {
+    void* field[kGatherChunk]; //!< the field's storage (read through perm, then written back)
+    void* tmp[kGatherChunk];   //!< its slice of the chunk scratch
+    int wide[kGatherChunk];    //!< 1: 8-byte elements, 0: 4-byte
+    int count;
+};
+
+// tmp[f][k] = field[f][perm[k]] for the chunk's fields
+__global__ void gatherChunkKernel(std::uint32_t n, const std::uint32_t* __restrict__ perm,
+                                  const __grid_constant__ GatherChunk c) {
+    const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k >= n) return;
+    const std::uint32_t j = perm[k];
+    for (int f = 0; f < c.count; ++f) {
+        if (c.wide[f]) static_cast<std::uint64_t*>(c.tmp[f])[k] = static_cast<const std::uint64_t*>(c.field[f])[j];
+        else static_cast<std::uint32_t*>(c.tmp[f])[k] = static_cast<const std::uint32_t*>(c.field[f])[j];
+    }
+}
+
+// field[f][k] = tmp[f][k]
+__global__ void copyBackChunkKernel(std::uint32_t n, const __grid_constant__ GatherChunk c) {
+    const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k >= n) return;
+    for (int f = 0; f < c.count; ++f) {
+        if (c.wide[f]) static_cast<std::uint64_t*>(c.field[f])[k] = static_cast<const std::uint64_t*>(c.tmp[f])[k];
+        else static_cast<std::uint32_t*>(c.field[f])[k] = static_cast<const std::uint32_t*>(c.tmp[f])[k];
+    }
+}
+
 template <class T>
 __global__ void gatherKernel(std::uint32_t n, const std::uint32_t* __restrict__ perm, const T* __restrict__ src,
                              T* __restrict__ dst) {
@@ -431,6 +462,9 @@ struct CudaFluidStepper::Impl {
     void* material{nullptr}; // int32
     real *vhx{nullptr}, *vhy{nullptr}, *vhz{nullptr}, *rhoh{nullptr};
     real* tmp_real{nullptr};
+    // chunk scratch of the fused reorder (kGatherChunk slices of cap 8-byte slots; capacities
+    // up to opt.fused_gather_max only, else null and every field is gathered by its own launch)
+    unsigned char* gather_tmp{nullptr};
     // solid fields (solid decks only): persistent ones, then the per-step scratch of the stages
     real* sf[kSolidRealFields]{};
     void* yielded{nullptr}; // int32
@@ -616,6 +650,9 @@ struct CudaFluidStepper::Impl {
         vhz = alloc<real>(cap);
         rhoh = alloc<real>(cap);
         tmp_real = alloc<real>(cap);
+        gather_tmp = cap <= opt.fused_gather_max
+                         ? alloc<unsigned char>(std::size_t(kGatherChunk) * cap * sizeof(std::uint64_t))
+                         : nullptr;
         keys[0] = alloc<std::uint64_t>(cap);
         keys[1] = alloc<std::uint64_t>(cap);
         vals[0] = alloc<std::uint32_t>(cap);
@@ -771,6 +808,47 @@ struct CudaFluidStepper::Impl {
         scratch = s;
     }
 
+    //! Gathers fields into the sorted order. Small scenes (a chunk scratch exists) take
+    //! kGatherChunk fields per launch, then copy them back with one more launch: two
+    //! launches per chunk instead of one or two per field, for the launch-bound rebuild.
+    //! Larger ones gather each field by itself into its scratch (reorderField).
+    struct FieldReorder {
+        Impl& s;
+        const std::uint32_t* perm;
+        void*& tmp64; // scratch of the 8-byte integer fields (per-field path)
+        void*& tmp32; // scratch of the 4-byte integer fields (per-field path)
+        GatherChunk chunk{};
+        void add(void* field, bool wide) {
+            const std::size_t slice = s.cap * sizeof(std::uint64_t);
+            chunk.field[chunk.count] = field;
+            chunk.tmp[chunk.count] = s.gather_tmp + std::size_t(chunk.count) * slice;
+            chunk.wide[chunk.count] = wide ? 1 : 0;
+            if (++chunk.count == kGatherChunk) flush();
+        }
+        void real_(real*& f) {
+            if (s.gather_tmp) add(f, sizeof(real) == 8);
+            else s.reorderField(f, s.tmp_real, perm);
+        }
+        template <class T>
+        void int_(void*& f) {
+            static_assert(sizeof(T) == 4 || sizeof(T) == 8, "4- or 8-byte integers");
+            if (s.gather_tmp) add(f, sizeof(T) == 8);
+            else s.reorderVoid<T>(f, sizeof(T) == 8 ? tmp64 : tmp32, perm);
+        }
+        void u32(std::uint32_t*& f, std::uint32_t*& scratch) {
+            if (s.gather_tmp) add(f, false);
+            else s.reorderField(f, scratch, perm);
+        }
+        void flush() {
+            if (chunk.count == 0) return;
+            gatherChunkKernel<<<gridFor(s.n, kBlock), kBlock, 0, s.stream>>>(s.n32(), perm, chunk);
+            AMALGAM_CUDA_LAUNCHED("gather chunk");
+            copyBackChunkKernel<<<gridFor(s.n, kBlock), kBlock, 0, s.stream>>>(s.n32(), chunk);
+            AMALGAM_CUDA_LAUNCHED("copy back chunk");
+            chunk.count = 0;
+        }
+    };
+
     void rebuild(bool in_step) {
         if (n == 0) {
             AMALGAM_CUDA_CHECK(cudaMemsetAsync(cell_start, 0, (std::size_t(ncell) + 1) * sizeof(std::uint32_t), stream));
@@ -815,36 +893,38 @@ struct CudaFluidStepper::Impl {
             // scratch: the alternate key buffer (8 bytes a slot) and value buffer (4 bytes)
             void*& tmp64 = keys[key_sel ^ 1];
             void*& tmp32 = vals[val_sel ^ 1];
+            FieldReorder r{*this, perm, tmp64, tmp32};
             const int fields_in_step[] = {fX, fY, fZ, fVX, fVY, fVZ, fRHO, fM, fWVX, fWVY, fWVZ};
             if (in_step) {
                 // a, drho and p are recomputed for every particle before they are read
-                for (int f : fields_in_step) reorderField(rf[f], tmp_real, perm);
+                for (int f : fields_in_step) r.real_(rf[f]);
             } else {
-                for (int f = 0; f < kRealFields; ++f) reorderField(rf[f], tmp_real, perm);
+                for (int f = 0; f < kRealFields; ++f) r.real_(rf[f]);
             }
             // the half-step velocity and density: a rebuild between kickDrift and finalKick
             // (the step's, or a caller's) keeps them with their particles
-            reorderField(vhx, tmp_real, perm);
-            reorderField(vhy, tmp_real, perm);
-            reorderField(vhz, tmp_real, perm);
-            reorderField(rhoh, tmp_real, perm);
-            reorderVoid<std::int64_t>(id, tmp64, perm);
-            reorderVoid<std::int32_t>(kind, tmp32, perm);
-            reorderVoid<std::int32_t>(material, tmp32, perm);
+            r.real_(vhx);
+            r.real_(vhy);
+            r.real_(vhz);
+            r.real_(rhoh);
+            r.int_<std::int64_t>(id);
+            r.int_<std::int32_t>(kind);
+            r.int_<std::int32_t>(material);
             if (solids) {
                 // in a step B is recomputed for every particle (correction) before it is read,
                 // and the scratch is written (predict, forces) before it is read (correct)
                 for (int f = 0; f < kSolidRealFields; ++f)
-                    if (!in_step || f < sB || f >= sB + 6) reorderField(sf[f], tmp_real, perm);
-                reorderVoid<std::int32_t>(yielded, tmp32, perm);
+                    if (!in_step || f < sB || f >= sB + 6) r.real_(sf[f]);
+                r.int_<std::int32_t>(yielded);
                 if (!in_step) {
-                    for (real*& f : sh) reorderField(f, tmp_real, perm);
-                    reorderField(lam, tmp_real, perm);
-                    reorderVoid<std::int32_t>(yh, tmp32, perm);
+                    for (real*& f : sh) r.real_(f);
+                    r.real_(lam);
+                    r.int_<std::int32_t>(yh);
                 }
             }
+            if (halo) r.u32(home, home_tmp);
+            r.flush();
             if (halo) {
-                reorderField(home, home_tmp, perm);
                 whereKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), home, where);
                 AMALGAM_CUDA_LAUNCHED("where");
             }

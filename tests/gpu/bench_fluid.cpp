@@ -10,7 +10,8 @@
 //                     [--variants packed-fast,queued-fast,packed,queued,tasks,plain] [--small 1] [--ceilings 1]
 //
 // Variant names: plain | tasks | queued | packed (loop mode), with "-fast" for the fast-math kernels and
-// "-graph" for CUDA-graph replay.
+// "-graph" for CUDA-graph replay, "-perfield" for one gather launch per field at each rebuild
+// (small scenes otherwise gather eight fields per launch: StepperOptions::fused_gather_max).
 #include "gpu_util.hpp"
 #include "spheric_deck.hpp"
 

@@ -238,6 +238,30 @@ inline double stepDevice(gpu::CudaFluidStepper& g, const Config& cfg, const Flui
     return dt;
 }
 
+//! `steps` device steps from `start` with eager launches and with graph replay, each with the
+//! chunked reorder of small scenes and with one gather per field (fused_gather_max = 0), in
+//! that order: four downloads that must agree bitwise (the same kernels, the same data moved).
+inline std::vector<Particles> stepLaunchVariants(const Config& cfg, const FluidParams& fp, const Particles& start,
+                                                 int steps) {
+    std::vector<Particles> res;
+    for (bool graph : {false, true})
+        for (bool chunked : {true, false}) {
+            gpu::StepperOptions opt;
+            opt.use_graph = graph;
+            if (!chunked) opt.fused_gather_max = 0;
+            auto g = startedStepper(cfg, fp, start, opt);
+            stepDevice(*g, cfg, fp, steps);
+            Particles gp;
+            g->download(gp);
+            res.push_back(gp);
+        }
+    return res;
+}
+//! What stepLaunchVariants' result k is, for INFO.
+inline std::string launchVariantName(std::size_t k) {
+    return std::string(k >= 2 ? "graph" : "eager") + (k % 2 == 0 ? ", chunked reorder" : ", one gather per field");
+}
+
 //! Shuffles the owned slots of the simulation's particles (so a sort has work to do) and returns
 //! a copy of them in the CPU's (cell, id) index order: what the device holds after a rebuild.
 inline Particles shuffleAndIndex(Simulation& sim, unsigned seed) {

@@ -51,6 +51,8 @@ inline Variant parseVariant(const std::string& name) {
     else v.opt.loop = gpu::LoopMode::CellTasksQueued;
     v.opt.fast_math = name.find("-fast") != std::string::npos;
     v.opt.use_graph = name.find("-graph") != std::string::npos;
+    // "-perfield": one gather launch per field at every rebuild, whatever the scene's size
+    if (name.find("-perfield") != std::string::npos) v.opt.fused_gather_max = 0;
     return v;
 }
 

@@ -173,21 +173,15 @@ TEST_CASE("Loop modes and the CUDA graph give the same sums", "[fluid][gpu]") {
                     sameBits(out[0].p.data(), out[m].p.data(), out[0].n_owned * sizeof(real)) ? "yes" : "no");
     }
 
-    // graph replay against eager launches: the same kernels, so the same bits
-    std::vector<Particles> res;
-    for (bool graph : {false, true}) {
-        StepperOptions opt;
-        opt.use_graph = graph;
-        auto g = startedStepper(cfg, sim->fluidParams(), sim->particles(), opt);
-        stepDevice(*g, cfg, sim->fluidParams(), 10);
-        Particles gp;
-        g->download(gp);
-        res.push_back(gp);
+    // graph replay and eager launches, the chunked reorder and one gather per field: bitwise
+    const std::vector<Particles> res = stepLaunchVariants(cfg, sim->fluidParams(), sim->particles(), 10);
+    for (std::size_t k = 1; k < res.size(); ++k) {
+        INFO(launchVariantName(k) << " vs " << launchVariantName(0));
+        CHECK(res[0].id == res[k].id);
+        CHECK(sameBits(res[0].x.data(), res[k].x.data(), res[0].n_owned * sizeof(real)));
+        CHECK(sameBits(res[0].vx.data(), res[k].vx.data(), res[0].n_owned * sizeof(real)));
+        CHECK(sameBits(res[0].rho.data(), res[k].rho.data(), res[0].n_owned * sizeof(real)));
     }
-    CHECK(res[0].id == res[1].id);
-    CHECK(sameBits(res[0].x.data(), res[1].x.data(), res[0].n_owned * sizeof(real)));
-    CHECK(sameBits(res[0].vx.data(), res[1].vx.data(), res[0].n_owned * sizeof(real)));
-    CHECK(sameBits(res[0].rho.data(), res[1].rho.data(), res[0].n_owned * sizeof(real)));
 }
 
 TEST_CASE("A GPU step and 100 GPU steps match the CPU", "[fluid][gpu]") {

@@ -375,22 +375,17 @@ TEST_CASE("Solid decks: loop modes agree and the CUDA graph replays the eager st
         std::printf("GPUCMP %-44s bitwise equal: a %s ds %s\n", ctx.c_str(), sameBits(out[0].ax, out[m].ax) ? "yes" : "no",
                     sameBits(out[0].dsxy, out[m].dsxy) ? "yes" : "no");
     }
-    std::vector<Particles> res;
-    for (bool graph : {false, true}) {
-        StepperOptions opt;
-        opt.use_graph = graph;
-        auto g = startedStepper(cfg, sim->fluidParams(), start, opt);
-        stepDevice(*g, cfg, sim->fluidParams(), 10);
-        Particles gp;
-        g->download(gp);
-        res.push_back(gp);
+    // graph replay and eager launches, the chunked reorder and one gather per field: bitwise
+    const std::vector<Particles> res = stepLaunchVariants(cfg, sim->fluidParams(), start, 10);
+    for (std::size_t k = 1; k < res.size(); ++k) {
+        INFO(launchVariantName(k) << " vs " << launchVariantName(0));
+        CHECK(res[0].id == res[k].id);
+        CHECK(sameBits(res[0].x, res[k].x));
+        CHECK(sameBits(res[0].vy, res[k].vy));
+        CHECK(sameBits(res[0].sxy, res[k].sxy));
+        CHECK(sameBits(res[0].eps_p, res[k].eps_p));
+        CHECK(res[0].yielded == res[k].yielded);
     }
-    CHECK(res[0].id == res[1].id);
-    CHECK(sameBits(res[0].x, res[1].x));
-    CHECK(sameBits(res[0].vy, res[1].vy));
-    CHECK(sameBits(res[0].sxy, res[1].sxy));
-    CHECK(sameBits(res[0].eps_p, res[1].eps_p));
-    CHECK(res[0].yielded == res[1].yielded);
 }
 
 TEST_CASE("Simulation runs a solid deck on the GPU as on the CPU", "[solid][gpu]") {

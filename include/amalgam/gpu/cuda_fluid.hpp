@@ -43,6 +43,8 @@
 //! in the pack and copied on the device.
 #pragma once
 
+#include <cstddef>
+
 #include <amalgam/comm/domain.hpp>
 #include <amalgam/deck/config.hpp>
 #include <amalgam/fluid/interact.hpp>
@@ -122,6 +124,11 @@ struct StepperOptions {
     //! The rebuild then copies gathered fields back instead of swapping buffers. Solid decks
     //! too (the solid stages read dt from the device like the integrator).
     bool use_graph{false};
+    //! Capacities up to this many particles reorder their fields at each rebuild in chunks of
+    //! eight per launch, through a chunk scratch of 64 bytes per particle (small scenes are
+    //! launch-bound: a solid deck gathers about 40 fields). Above it, one launch per field and
+    //! no extra memory. 0: always per field (the tests compare both, bitwise).
+    std::size_t fused_gather_max{std::size_t(1) << 19};
     //! Record cudaEvents around every stage (StageTimes). Off in graph mode.
     bool time_stages{false};
     //! Margin of the cell grid beyond the domain [m] (Simulation's: 2 support + skin with
