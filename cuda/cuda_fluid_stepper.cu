@@ -151,6 +151,26 @@ __global__ void taskFillKernel(std::uint32_t ncell, const std::uint32_t* start, 
     for (std::uint32_t s = b; s < e; s += 32u) tasks[t++] = make_uint2(s, min(s + 32u, e));
 }
 
+// The tasks of one kind's slots (TaskList::slots): flag, exclusive scan, scatter of the slots,
+// and each cell's range in the compacted list, which taskCount/taskFill then cut into tasks.
+__global__ void kindFlagKernel(std::uint32_t n, const std::int32_t* kind, std::int32_t want, std::uint32_t* flag) {
+    const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k < n) flag[k] = kind[k] == want ? 1u : 0u;
+    else if (k == n) flag[k] = 0;
+}
+
+__global__ void kindScatterKernel(std::uint32_t n, const std::int32_t* kind, std::int32_t want,
+                                  const std::uint32_t* pre, std::uint32_t* slots) {
+    const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k < n && kind[k] == want) slots[pre[k]] = k;
+}
+
+__global__ void kindStartKernel(std::uint32_t ncell, const std::uint32_t* cell_start, const std::uint32_t* pre,
+                                std::uint32_t* kstart) {
+    const std::uint32_t c = blockIdx.x * blockDim.x + threadIdx.x;
+    if (c <= ncell) kstart[c] = pre[cell_start[c]];
+}
+
 // ---------------------------------------------------------------- per-particle kernels
 
 // Simulation::computeWalls, first loop: fluid pressure from the EOS.
@@ -477,6 +497,16 @@ struct CudaFluidStepper::Impl {
     void* cub_temp{nullptr};
     std::size_t cub_bytes{0};
     PackedFluid packed{}; // LoopMode::CellTasksPacked on a fluid-only deck only
+    // the tasks of one kind's slots (usesKindTasks(): fluid-only decks in the cell-task modes)
+    struct KindTasks {
+        std::uint32_t* pre{nullptr};    // cap + 1: exclusive scan of the kind's flags
+        std::uint32_t* slots{nullptr};  // cap: the kind's slots in slot order
+        std::uint32_t* start{nullptr};  // ncell + 1: each cell's range in `slots`
+        std::uint32_t* offset{nullptr}; // ncell + 1: first task of each cell (last = count)
+        uint2* tasks{nullptr};
+    };
+    KindTasks fluid_tasks, wall_tasks;
+    std::uint32_t* kind_flag{nullptr}; // cap + 1
 
     std::uint32_t* cell_start{nullptr}; // ncell + 1
     std::uint8_t* wet{nullptr};         // ncell: the cell holds a particle that is not a wall
@@ -669,6 +699,22 @@ struct CudaFluidStepper::Impl {
         AMALGAM_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(nullptr, scan_bytes, task_count, task_offset,
                                                          static_cast<int>(ncell + 1), stream));
         cub_bytes = std::max(sort_bytes, scan_bytes);
+        fluid_tasks = wall_tasks = KindTasks{};
+        kind_flag = nullptr;
+        if (usesKindTasks()) {
+            kind_flag = alloc<std::uint32_t>(cap + 1);
+            for (KindTasks* k : {&fluid_tasks, &wall_tasks}) {
+                k->pre = alloc<std::uint32_t>(cap + 1);
+                k->slots = alloc<std::uint32_t>(cap);
+                k->start = alloc<std::uint32_t>(std::size_t(ncell) + 1);
+                k->offset = alloc<std::uint32_t>(std::size_t(ncell) + 1);
+                k->tasks = alloc<uint2>(task_cap);
+            }
+            std::size_t flag_bytes = 0;
+            AMALGAM_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(nullptr, flag_bytes, kind_flag, fluid_tasks.pre,
+                                                             static_cast<int>(cap + 1), stream));
+            cub_bytes = std::max(cub_bytes, flag_bytes);
+        }
         cub_temp = alloc<unsigned char>(cub_bytes);
         packed = PackedFluid{};
         if (usesPacked()) packed = PackedFluid{alloc<Real4>(cap), alloc<Real4>(cap), alloc<PressureKind>(cap)};
@@ -738,6 +784,16 @@ struct CudaFluidStepper::Impl {
     //! The solid neighbour passes run per particle or over cell tasks (not queued).
     LoopMode solidLoop() const { return opt.loop == LoopMode::PerParticle ? LoopMode::PerParticle : LoopMode::CellTasks; }
     TaskList taskList() const { return TaskList{tasks, task_offset + ncell}; }
+    bool usesKindTasks() const { return opt.kind_tasks && !solids && opt.loop != LoopMode::PerParticle; }
+    //! The density and force passes' tasks: the fluid slots' where usesKindTasks(), else all slots.
+    TaskList fluidTaskList() const {
+        return usesKindTasks() ? TaskList{fluid_tasks.tasks, fluid_tasks.offset + ncell, fluid_tasks.slots}
+                               : taskList();
+    }
+    //! The wall pass's tasks: the wall slots' where usesKindTasks(), else all slots.
+    TaskList wallTaskList() const {
+        return usesKindTasks() ? TaskList{wall_tasks.tasks, wall_tasks.offset + ncell, wall_tasks.slots} : taskList();
+    }
     std::uint32_t n32() const { return static_cast<std::uint32_t>(n); }
 
     // ---------------------------------------------------------------- timing
@@ -853,6 +909,10 @@ struct CudaFluidStepper::Impl {
         if (n == 0) {
             AMALGAM_CUDA_CHECK(cudaMemsetAsync(cell_start, 0, (std::size_t(ncell) + 1) * sizeof(std::uint32_t), stream));
             AMALGAM_CUDA_CHECK(cudaMemsetAsync(task_offset, 0, (std::size_t(ncell) + 1) * sizeof(std::uint32_t), stream));
+            if (usesKindTasks())
+                for (KindTasks* k : {&fluid_tasks, &wall_tasks})
+                    AMALGAM_CUDA_CHECK(
+                        cudaMemsetAsync(k->offset, 0, (std::size_t(ncell) + 1) * sizeof(std::uint32_t), stream));
             grid_valid = true;
             wet_fresh = false;
             return;
@@ -939,15 +999,42 @@ struct CudaFluidStepper::Impl {
                                                              static_cast<int>(ncell + 1), stream));
             taskFillKernel<<<gridFor(ncell, kBlock), kBlock, 0, stream>>>(ncell, cell_start, task_offset, tasks);
             AMALGAM_CUDA_LAUNCHED("task fill");
+            if (usesKindTasks()) {
+                buildKindTasks(fluid_tasks, kFluid);
+                buildKindTasks(wall_tasks, kBoundary);
+            }
         }
         grid_valid = true;
         wet_fresh = false;
     }
 
+    //! The tasks of kind `want`'s slots of the current sort (task_count is free after the
+    //! all-slot tasks: it holds each cell's task count again here).
+    void buildKindTasks(KindTasks& k, std::int32_t want) {
+        const auto* kd = static_cast<const std::int32_t*>(kind);
+        kindFlagKernel<<<gridFor(n + 1, kBlock), kBlock, 0, stream>>>(n32(), kd, want, kind_flag);
+        AMALGAM_CUDA_LAUNCHED("kind flags");
+        std::size_t bytes = cub_bytes;
+        AMALGAM_CUDA_CHECK(
+            cub::DeviceScan::ExclusiveSum(cub_temp, bytes, kind_flag, k.pre, static_cast<int>(n + 1), stream));
+        kindScatterKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), kd, want, k.pre, k.slots);
+        AMALGAM_CUDA_LAUNCHED("kind slots");
+        kindStartKernel<<<gridFor(std::size_t(ncell) + 1, kBlock), kBlock, 0, stream>>>(ncell, cell_start, k.pre,
+                                                                                       k.start);
+        AMALGAM_CUDA_LAUNCHED("kind cell ranges");
+        taskCountKernel<<<gridFor(std::size_t(ncell) + 1, kBlock), kBlock, 0, stream>>>(ncell, k.start, task_count);
+        AMALGAM_CUDA_LAUNCHED("kind task count");
+        bytes = cub_bytes;
+        AMALGAM_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(cub_temp, bytes, task_count, k.offset,
+                                                         static_cast<int>(ncell + 1), stream));
+        taskFillKernel<<<gridFor(ncell, kBlock), kBlock, 0, stream>>>(ncell, k.start, k.offset, k.tasks);
+        AMALGAM_CUDA_LAUNCHED("kind task fill");
+    }
+
     void density() {
         requireGrid("computeDensitySummation");
         Scope t(*this, kDensity);
-        nk.density(fp, view(), grid, n32(), w0, rf[fRHO], opt.loop, taskList(), stream);
+        nk.density(fp, view(), grid, n32(), w0, rf[fRHO], opt.loop, fluidTaskList(), stream);
     }
 
     void walls() {
@@ -964,7 +1051,7 @@ struct CudaFluidStepper::Impl {
         const WallOut out{rf[fP], rf[fRHO], rf[fM], rf[fWVX], rf[fWVY], rf[fWVZ], wall_volume, wet};
         nk.wetCells(grid, static_cast<const std::int32_t*>(kind), ncell, wet, stream);
         wet_fresh = true;
-        nk.walls(fp, view(), grid, n32(), out, opt.loop, taskList(), stream);
+        nk.walls(fp, view(), grid, n32(), out, opt.loop, wallTaskList(), stream);
     }
 
     // ---- solid stages (solid_kernels.cuh), in the order of Simulation::step()
@@ -1007,7 +1094,11 @@ struct CudaFluidStepper::Impl {
         Scope t(*this, kForces);
         const ForceOut out{rf[fAX], rf[fAY], rf[fAZ], rf[fDRHO], cfg.domain.dim, continuity};
         if (usesPacked()) nk.pack(view(), n32(), packed, stream);
-        nk.forces(fp, view(), grid, n32(), out, opt.loop, taskList(), packed, stream);
+        if (usesKindTasks() && n > 0) {
+            // the fluid tasks leave the other slots alone: they get the zeros of forceZero
+            for (int f : {fAX, fAY, fAZ, fDRHO}) AMALGAM_CUDA_CHECK(cudaMemsetAsync(rf[f], 0, n * sizeof(real), stream));
+        }
+        nk.forces(fp, view(), grid, n32(), out, opt.loop, fluidTaskList(), packed, stream);
     }
 
     void kickDrift(const double* dt_dev, double dt) {

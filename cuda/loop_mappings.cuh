@@ -5,7 +5,8 @@
 //! per-particle body once and wraps it in
 //!  - one thread per sorted slot (`i = blockIdx.x * blockDim.x + threadIdx.x`, LoopMode::PerParticle), or
 //!  - `forEachTask` (LoopMode::CellTasks): a persistent grid of warps walks the task list;
-//!    a task is <= 32 slots of one cell, so a warp's lanes scan the same cell rows.
+//!    a task is <= 32 slots of one cell (or of one kind of one cell: TaskList::slots), so a
+//!    warp's lanes scan the same cell rows.
 #pragma once
 
 #include "cuda_util.cuh"
@@ -24,8 +25,8 @@ __device__ __forceinline__ void forEachTask(const TaskList& T, F&& f) {
     const std::uint32_t count = *T.count;
     for (std::uint32_t t = warp; t < count; t += nwarps) {
         const uint2 task = T.tasks[t];
-        const std::uint32_t i = task.x + lane;
-        if (i < task.y) f(i, lane);
+        const std::uint32_t e = task.x + lane;
+        if (e < task.y) f(T.slots ? T.slots[e] : e, lane);
         __syncwarp();
     }
 }

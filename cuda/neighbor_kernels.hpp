@@ -17,10 +17,13 @@
 namespace amalgam::gpu::detail {
 
 //! Work items of the cell-task loops: each task is at most 32 consecutive sorted slots of ONE
-//! cell ([x, y)), so the 32 lanes of a warp scan the same 27 cells in lock step.
+//! cell ([x, y)), so the 32 lanes of a warp scan the same 27 cells in lock step. With `slots`,
+//! a task is [x, y) of that list instead: the sorted slots of one kind (fluid, wall) of one cell,
+//! in slot order, so that no lane of a pass idles on a particle of another kind.
 struct TaskList {
     const uint2* tasks;
-    const std::uint32_t* count; //!< device pointer to the number of tasks
+    const std::uint32_t* count;            //!< device pointer to the number of tasks
+    const std::uint32_t* slots{nullptr};   //!< null: a task's entries are slots themselves
 };
 
 //! Outputs of the wall stage (boundary particles only).

@@ -11,7 +11,9 @@
 //
 // Variant names: plain | tasks | queued | packed (loop mode), with "-fast" for the fast-math kernels and
 // "-graph" for CUDA-graph replay, "-perfield" for one gather launch per field at each rebuild
-// (small scenes otherwise gather eight fields per launch: StepperOptions::fused_gather_max).
+// (small scenes otherwise gather eight fields per launch: StepperOptions::fused_gather_max),
+// "-alltasks" for cell tasks of all slots in the density, wall and force passes (instead of tasks
+// of the fluid, or the wall, slots of each cell: StepperOptions::kind_tasks).
 #include "gpu_util.hpp"
 #include "spheric_deck.hpp"
 

@@ -53,6 +53,8 @@ inline Variant parseVariant(const std::string& name) {
     v.opt.use_graph = name.find("-graph") != std::string::npos;
     // "-perfield": one gather launch per field at every rebuild, whatever the scene's size
     if (name.find("-perfield") != std::string::npos) v.opt.fused_gather_max = 0;
+    // "-alltasks": the density, wall and force passes walk tasks of all slots (not one kind's)
+    if (name.find("-alltasks") != std::string::npos) v.opt.kind_tasks = false;
     return v;
 }
 
