@@ -153,16 +153,18 @@ __global__ void taskFillKernel(std::uint32_t ncell, const std::uint32_t* start, 
 
 // The tasks of one kind's slots (TaskList::slots): flag, exclusive scan, scatter of the slots,
 // and each cell's range in the compacted list, which taskCount/taskFill then cut into tasks.
-__global__ void kindFlagKernel(std::uint32_t n, const std::int32_t* kind, std::int32_t want, std::uint32_t* flag) {
+// A slot is in the list when (kind == want) != others: others = true lists every other kind.
+__global__ void kindFlagKernel(std::uint32_t n, const std::int32_t* kind, std::int32_t want, bool others,
+                               std::uint32_t* flag) {
     const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-    if (k < n) flag[k] = kind[k] == want ? 1u : 0u;
+    if (k < n) flag[k] = (kind[k] == want) != others ? 1u : 0u;
     else if (k == n) flag[k] = 0;
 }
 
-__global__ void kindScatterKernel(std::uint32_t n, const std::int32_t* kind, std::int32_t want,
+__global__ void kindScatterKernel(std::uint32_t n, const std::int32_t* kind, std::int32_t want, bool others,
                                   const std::uint32_t* pre, std::uint32_t* slots) {
     const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-    if (k < n && kind[k] == want) slots[pre[k]] = k;
+    if (k < n && (kind[k] == want) != others) slots[pre[k]] = k;
 }
 
 __global__ void kindStartKernel(std::uint32_t ncell, const std::uint32_t* cell_start, const std::uint32_t* pre,
@@ -497,7 +499,8 @@ struct CudaFluidStepper::Impl {
     void* cub_temp{nullptr};
     std::size_t cub_bytes{0};
     PackedFluid packed{}; // LoopMode::CellTasksPacked on a fluid-only deck only
-    // the tasks of one kind's slots (usesKindTasks(): fluid-only decks in the cell-task modes)
+    // the tasks of one kind's slots (usesKindTasks(): the cell-task modes). Fluid-only decks:
+    // fluid and wall slots; solid decks: wall slots and the others (the fused force pass's).
     struct KindTasks {
         std::uint32_t* pre{nullptr};    // cap + 1: exclusive scan of the kind's flags
         std::uint32_t* slots{nullptr};  // cap: the kind's slots in slot order
@@ -505,7 +508,7 @@ struct CudaFluidStepper::Impl {
         std::uint32_t* offset{nullptr}; // ncell + 1: first task of each cell (last = count)
         uint2* tasks{nullptr};
     };
-    KindTasks fluid_tasks, wall_tasks;
+    KindTasks fluid_tasks, wall_tasks, moving_tasks;
     std::uint32_t* kind_flag{nullptr}; // cap + 1
 
     std::uint32_t* cell_start{nullptr}; // ncell + 1
@@ -699,11 +702,11 @@ struct CudaFluidStepper::Impl {
         AMALGAM_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(nullptr, scan_bytes, task_count, task_offset,
                                                          static_cast<int>(ncell + 1), stream));
         cub_bytes = std::max(sort_bytes, scan_bytes);
-        fluid_tasks = wall_tasks = KindTasks{};
+        fluid_tasks = wall_tasks = moving_tasks = KindTasks{};
         kind_flag = nullptr;
         if (usesKindTasks()) {
             kind_flag = alloc<std::uint32_t>(cap + 1);
-            for (KindTasks* k : {&fluid_tasks, &wall_tasks}) {
+            for (KindTasks* k : kindLists()) {
                 k->pre = alloc<std::uint32_t>(cap + 1);
                 k->slots = alloc<std::uint32_t>(cap);
                 k->start = alloc<std::uint32_t>(std::size_t(ncell) + 1);
@@ -711,7 +714,7 @@ struct CudaFluidStepper::Impl {
                 k->tasks = alloc<uint2>(task_cap);
             }
             std::size_t flag_bytes = 0;
-            AMALGAM_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(nullptr, flag_bytes, kind_flag, fluid_tasks.pre,
+            AMALGAM_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(nullptr, flag_bytes, kind_flag, wall_tasks.pre,
                                                              static_cast<int>(cap + 1), stream));
             cub_bytes = std::max(cub_bytes, flag_bytes);
         }
@@ -784,15 +787,27 @@ struct CudaFluidStepper::Impl {
     //! The solid neighbour passes run per particle or over cell tasks (not queued).
     LoopMode solidLoop() const { return opt.loop == LoopMode::PerParticle ? LoopMode::PerParticle : LoopMode::CellTasks; }
     TaskList taskList() const { return TaskList{tasks, task_offset + ncell}; }
-    bool usesKindTasks() const { return opt.kind_tasks && !solids && opt.loop != LoopMode::PerParticle; }
+    bool usesKindTasks() const { return opt.kind_tasks && opt.loop != LoopMode::PerParticle; }
+    //! The lists usesKindTasks() builds.
+    std::vector<KindTasks*> kindLists() {
+        if (!usesKindTasks()) return {};
+        if (solids) return {&wall_tasks, &moving_tasks};
+        return {&fluid_tasks, &wall_tasks};
+    }
+    static TaskList listOf(const KindTasks& k, std::uint32_t ncell) {
+        return TaskList{k.tasks, k.offset + ncell, k.slots};
+    }
     //! The density and force passes' tasks: the fluid slots' where usesKindTasks(), else all slots.
     TaskList fluidTaskList() const {
-        return usesKindTasks() ? TaskList{fluid_tasks.tasks, fluid_tasks.offset + ncell, fluid_tasks.slots}
-                               : taskList();
+        return usesKindTasks() && !solids ? listOf(fluid_tasks, ncell) : taskList();
+    }
+    //! The solid decks' fused force pass: every slot but the walls' where usesKindTasks().
+    TaskList movingTaskList() const {
+        return usesKindTasks() && solids ? listOf(moving_tasks, ncell) : taskList();
     }
     //! The wall pass's tasks: the wall slots' where usesKindTasks(), else all slots.
     TaskList wallTaskList() const {
-        return usesKindTasks() ? TaskList{wall_tasks.tasks, wall_tasks.offset + ncell, wall_tasks.slots} : taskList();
+        return usesKindTasks() ? listOf(wall_tasks, ncell) : taskList();
     }
     std::uint32_t n32() const { return static_cast<std::uint32_t>(n); }
 
@@ -909,10 +924,9 @@ struct CudaFluidStepper::Impl {
         if (n == 0) {
             AMALGAM_CUDA_CHECK(cudaMemsetAsync(cell_start, 0, (std::size_t(ncell) + 1) * sizeof(std::uint32_t), stream));
             AMALGAM_CUDA_CHECK(cudaMemsetAsync(task_offset, 0, (std::size_t(ncell) + 1) * sizeof(std::uint32_t), stream));
-            if (usesKindTasks())
-                for (KindTasks* k : {&fluid_tasks, &wall_tasks})
-                    AMALGAM_CUDA_CHECK(
-                        cudaMemsetAsync(k->offset, 0, (std::size_t(ncell) + 1) * sizeof(std::uint32_t), stream));
+            for (KindTasks* k : kindLists())
+                AMALGAM_CUDA_CHECK(
+                    cudaMemsetAsync(k->offset, 0, (std::size_t(ncell) + 1) * sizeof(std::uint32_t), stream));
             grid_valid = true;
             wet_fresh = false;
             return;
@@ -1000,24 +1014,25 @@ struct CudaFluidStepper::Impl {
             taskFillKernel<<<gridFor(ncell, kBlock), kBlock, 0, stream>>>(ncell, cell_start, task_offset, tasks);
             AMALGAM_CUDA_LAUNCHED("task fill");
             if (usesKindTasks()) {
-                buildKindTasks(fluid_tasks, kFluid);
-                buildKindTasks(wall_tasks, kBoundary);
+                buildKindTasks(wall_tasks, kBoundary, false);
+                if (solids) buildKindTasks(moving_tasks, kBoundary, true);
+                else buildKindTasks(fluid_tasks, kFluid, false);
             }
         }
         grid_valid = true;
         wet_fresh = false;
     }
 
-    //! The tasks of kind `want`'s slots of the current sort (task_count is free after the
-    //! all-slot tasks: it holds each cell's task count again here).
-    void buildKindTasks(KindTasks& k, std::int32_t want) {
+    //! The tasks of kind `want`'s slots of the current sort (of every other kind's with
+    //! `others`; task_count is free after the all-slot tasks: it holds each cell's count here).
+    void buildKindTasks(KindTasks& k, std::int32_t want, bool others) {
         const auto* kd = static_cast<const std::int32_t*>(kind);
-        kindFlagKernel<<<gridFor(n + 1, kBlock), kBlock, 0, stream>>>(n32(), kd, want, kind_flag);
+        kindFlagKernel<<<gridFor(n + 1, kBlock), kBlock, 0, stream>>>(n32(), kd, want, others, kind_flag);
         AMALGAM_CUDA_LAUNCHED("kind flags");
         std::size_t bytes = cub_bytes;
         AMALGAM_CUDA_CHECK(
             cub::DeviceScan::ExclusiveSum(cub_temp, bytes, kind_flag, k.pre, static_cast<int>(n + 1), stream));
-        kindScatterKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), kd, want, k.pre, k.slots);
+        kindScatterKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), kd, want, others, k.pre, k.slots);
         AMALGAM_CUDA_LAUNCHED("kind slots");
         kindStartKernel<<<gridFor(std::size_t(ncell) + 1, kBlock), kBlock, 0, stream>>>(ncell, cell_start, k.pre,
                                                                                        k.start);
@@ -1075,7 +1090,12 @@ struct CudaFluidStepper::Impl {
         requireSolids("computeSolidForces");
         requireGrid("computeSolidForces");
         Scope t(*this, kForces);
-        sk.forces(sp, fp, solidView(), grid, n32(), continuity, dt_dev, dt, solidLoop(), taskList(), stream);
+        if (usesKindTasks() && n > 0) {
+            // the walls' outputs of solidForceBody (it skips them): zero a, drho and multiplier
+            for (real* f : {rf[fAX], rf[fAY], rf[fAZ], rf[fDRHO], lam})
+                AMALGAM_CUDA_CHECK(cudaMemsetAsync(f, 0, n * sizeof(real), stream));
+        }
+        sk.forces(sp, fp, solidView(), grid, n32(), continuity, dt_dev, dt, solidLoop(), movingTaskList(), stream);
     }
     void solidCorrect(const double* dt_dev, double dt) {
         requireSolids("computeSolidCorrect");

@@ -240,25 +240,33 @@ inline double stepDevice(gpu::CudaFluidStepper& g, const Config& cfg, const Flui
 
 //! `steps` device steps from `start` with eager launches and with graph replay, each with the
 //! chunked reorder of small scenes and with one gather per field (fused_gather_max = 0), in
-//! that order: four downloads that must agree bitwise (the same kernels, the same data moved).
+//! that order, then eagerly with all-slot tasks (kind_tasks off): five downloads that must
+//! agree bitwise (the same per-particle sums in the same order, the same data moved).
 inline std::vector<Particles> stepLaunchVariants(const Config& cfg, const FluidParams& fp, const Particles& start,
                                                  int steps) {
-    std::vector<Particles> res;
+    std::vector<gpu::StepperOptions> opts;
     for (bool graph : {false, true})
         for (bool chunked : {true, false}) {
             gpu::StepperOptions opt;
             opt.use_graph = graph;
             if (!chunked) opt.fused_gather_max = 0;
-            auto g = startedStepper(cfg, fp, start, opt);
-            stepDevice(*g, cfg, fp, steps);
-            Particles gp;
-            g->download(gp);
-            res.push_back(gp);
+            opts.push_back(opt);
         }
+    opts.emplace_back();
+    opts.back().kind_tasks = false;
+    std::vector<Particles> res;
+    for (const gpu::StepperOptions& opt : opts) {
+        auto g = startedStepper(cfg, fp, start, opt);
+        stepDevice(*g, cfg, fp, steps);
+        Particles gp;
+        g->download(gp);
+        res.push_back(gp);
+    }
     return res;
 }
 //! What stepLaunchVariants' result k is, for INFO.
 inline std::string launchVariantName(std::size_t k) {
+    if (k == 4) return "eager, chunked reorder, all-slot tasks";
     return std::string(k >= 2 ? "graph" : "eager") + (k % 2 == 0 ? ", chunked reorder" : ", one gather per field");
 }
 

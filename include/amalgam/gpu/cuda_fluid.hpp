@@ -129,10 +129,11 @@ struct StepperOptions {
     //! launch-bound: a solid deck gathers about 40 fields). Above it, one launch per field and
     //! no extra memory. 0: always per field (the tests compare both, bitwise).
     std::size_t fused_gather_max{std::size_t(1) << 19};
-    //! Fluid-only decks in the cell-task modes: the density and force passes walk tasks of the
-    //! fluid slots of each cell, the wall pass tasks of its wall slots (built at each rebuild,
-    //! about 21 B a particle), instead of tasks of all slots where the other kind's lanes idle.
-    //! The same per-particle sums in the same order, so the same bits. false: all-slot tasks.
+    //! The cell-task modes: the wall pass walks tasks of each cell's wall slots; on a fluid-only
+    //! deck the density and force passes walk tasks of its fluid slots, on a solid deck the
+    //! fused force pass tasks of its other (non-wall) slots. Built at each rebuild, about 21 B a
+    //! particle; instead of tasks of all slots, where the other kind's lanes idle. The same
+    //! per-particle sums in the same order, so the same bits. false: all-slot tasks.
     bool kind_tasks{true};
     //! Record cudaEvents around every stage (StageTimes). Off in graph mode.
     bool time_stages{false};
