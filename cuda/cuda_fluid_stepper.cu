@@ -683,7 +683,7 @@ struct CudaFluidStepper::Impl {
         vhz = alloc<real>(cap);
         rhoh = alloc<real>(cap);
         tmp_real = alloc<real>(cap);
-        gather_tmp = cap <= opt.fused_gather_max
+        gather_tmp = opt.fused_gather_max > 0 && cap <= opt.fused_gather_max
                          ? alloc<unsigned char>(std::size_t(kGatherChunk) * cap * sizeof(std::uint64_t))
                          : nullptr;
         keys[0] = alloc<std::uint64_t>(cap);

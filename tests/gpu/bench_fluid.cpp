@@ -10,10 +10,10 @@
 //                     [--variants packed-fast,queued-fast,packed,queued,tasks,plain] [--small 1] [--ceilings 1]
 //
 // Variant names: plain | tasks | queued | packed (loop mode), with "-fast" for the fast-math kernels and
-// "-graph" for CUDA-graph replay, "-perfield" for one gather launch per field at each rebuild
-// (small scenes otherwise gather eight fields per launch: StepperOptions::fused_gather_max),
-// "-alltasks" for cell tasks of all slots in the density, wall and force passes (instead of tasks
-// of the fluid, or the wall, slots of each cell: StepperOptions::kind_tasks).
+// "-graph" for CUDA-graph replay, "-chunked" for small scenes gathering eight fields per launch
+// at each rebuild (StepperOptions::fused_gather_max; default one launch per field), "-kindtasks"
+// for the density, wall and force passes over tasks of the fluid, or the wall, slots of each
+// cell (StepperOptions::kind_tasks; default tasks of all slots).
 #include "gpu_util.hpp"
 #include "spheric_deck.hpp"
 

@@ -239,9 +239,9 @@ inline double stepDevice(gpu::CudaFluidStepper& g, const Config& cfg, const Flui
 }
 
 //! `steps` device steps from `start` with eager launches and with graph replay, each with the
-//! chunked reorder of small scenes and with one gather per field (fused_gather_max = 0), in
-//! that order, then eagerly with all-slot tasks (kind_tasks off): five downloads that must
-//! agree bitwise (the same per-particle sums in the same order, the same data moved).
+//! chunked reorder of small scenes (fused_gather_max = kChunkedReorderMax) and with one gather
+//! per field (0), in that order, then eagerly with kind tasks (kind_tasks on): five downloads
+//! that must agree bitwise (the same per-particle sums in the same order, the same data moved).
 inline std::vector<Particles> stepLaunchVariants(const Config& cfg, const FluidParams& fp, const Particles& start,
                                                  int steps) {
     std::vector<gpu::StepperOptions> opts;
@@ -249,11 +249,11 @@ inline std::vector<Particles> stepLaunchVariants(const Config& cfg, const FluidP
         for (bool chunked : {true, false}) {
             gpu::StepperOptions opt;
             opt.use_graph = graph;
-            if (!chunked) opt.fused_gather_max = 0;
+            opt.fused_gather_max = chunked ? gpu::kChunkedReorderMax : 0;
             opts.push_back(opt);
         }
     opts.emplace_back();
-    opts.back().kind_tasks = false;
+    opts.back().kind_tasks = true;
     std::vector<Particles> res;
     for (const gpu::StepperOptions& opt : opts) {
         auto g = startedStepper(cfg, fp, start, opt);
@@ -266,7 +266,7 @@ inline std::vector<Particles> stepLaunchVariants(const Config& cfg, const FluidP
 }
 //! What stepLaunchVariants' result k is, for INFO.
 inline std::string launchVariantName(std::size_t k) {
-    if (k == 4) return "eager, chunked reorder, all-slot tasks";
+    if (k == 4) return "eager, one gather per field, kind tasks";
     return std::string(k >= 2 ? "graph" : "eager") + (k % 2 == 0 ? ", chunked reorder" : ", one gather per field");
 }
 

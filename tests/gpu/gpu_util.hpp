@@ -51,10 +51,10 @@ inline Variant parseVariant(const std::string& name) {
     else v.opt.loop = gpu::LoopMode::CellTasksQueued;
     v.opt.fast_math = name.find("-fast") != std::string::npos;
     v.opt.use_graph = name.find("-graph") != std::string::npos;
-    // "-perfield": one gather launch per field at every rebuild, whatever the scene's size
-    if (name.find("-perfield") != std::string::npos) v.opt.fused_gather_max = 0;
-    // "-alltasks": the density, wall and force passes walk tasks of all slots (not one kind's)
-    if (name.find("-alltasks") != std::string::npos) v.opt.kind_tasks = false;
+    // "-chunked": small scenes gather eight fields per launch at each rebuild (default: one per field)
+    if (name.find("-chunked") != std::string::npos) v.opt.fused_gather_max = gpu::kChunkedReorderMax;
+    // "-kindtasks": the passes walk tasks of one kind's slots (default: tasks of all slots)
+    if (name.find("-kindtasks") != std::string::npos) v.opt.kind_tasks = true;
     return v;
 }
 

@@ -113,6 +113,9 @@ enum class LoopMode : int {
                          //!< (+48 B per particle in single, +80 in double; fluid-only decks)
 };
 
+//! The chunked reorder's intended bound (StepperOptions::fused_gather_max): 2^19 particles.
+constexpr std::size_t kChunkedReorderMax = std::size_t(1) << 19;
+
 struct StepperOptions {
     //! The solid neighbour passes run per particle (PerParticle) or over cell tasks (both
     //! CellTasks modes); the fluid force pass of a fluid-only deck uses every mode.
@@ -127,14 +130,16 @@ struct StepperOptions {
     //! Capacities up to this many particles reorder their fields at each rebuild in chunks of
     //! eight per launch, through a chunk scratch of 64 bytes per particle (small scenes are
     //! launch-bound: a solid deck gathers about 40 fields). Above it, one launch per field and
-    //! no extra memory. 0: always per field (the tests compare both, bitwise).
-    std::size_t fused_gather_max{std::size_t(1) << 19};
+    //! no extra memory. 0 (default until it has run on a GPU): always per field. The tests
+    //! compare kChunkedReorderMax against 0, bitwise.
+    std::size_t fused_gather_max{0};
     //! The cell-task modes: the wall pass walks tasks of each cell's wall slots; on a fluid-only
     //! deck the density and force passes walk tasks of its fluid slots, on a solid deck the
     //! fused force pass tasks of its other (non-wall) slots. Built at each rebuild, about 21 B a
     //! particle; instead of tasks of all slots, where the other kind's lanes idle. The same
-    //! per-particle sums in the same order, so the same bits. false: all-slot tasks.
-    bool kind_tasks{true};
+    //! per-particle sums in the same order, so the same bits (tested). false (default until it
+    //! has run on a GPU): all-slot tasks.
+    bool kind_tasks{false};
     //! Record cudaEvents around every stage (StageTimes). Off in graph mode.
     bool time_stages{false};
     //! Margin of the cell grid beyond the domain [m] (Simulation's: 2 support + skin with
