@@ -151,26 +151,32 @@ __global__ void taskFillKernel(std::uint32_t ncell, const std::uint32_t* start, 
     for (std::uint32_t s = b; s < e; s += 32u) tasks[t++] = make_uint2(s, min(s + 32u, e));
 }
 
-// The tasks of one kind's slots (TaskList::slots): flag, exclusive scan, scatter of the slots,
-// and each cell's range in the compacted list, which taskCount/taskFill then cut into tasks.
-// A slot is in the list when (kind == want) != others: others = true lists every other kind.
-__global__ void kindFlagKernel(std::uint32_t n, const std::int32_t* kind, std::int32_t want, bool others,
-                               std::uint32_t* flag) {
+// The wall / other split of the slots (TaskList::slots): flag the walls, exclusive scan, then
+// the compacted list holds the wall slots at [0, W) and every other slot at [W, n), each in slot
+// order, W = pre[n]. Each cell's range in it is cut into tasks by taskCount/taskFill over
+// 2 ncell + 1 pseudo-cells: the cells' wall ranges, an empty one, the cells' other ranges.
+__global__ void wallFlagKernel(std::uint32_t n, const std::int32_t* kind, std::uint32_t* flag) {
     const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-    if (k < n) flag[k] = (kind[k] == want) != others ? 1u : 0u;
+    if (k < n) flag[k] = kind[k] == kBoundary ? 1u : 0u;
     else if (k == n) flag[k] = 0;
 }
 
-__global__ void kindScatterKernel(std::uint32_t n, const std::int32_t* kind, std::int32_t want, bool others,
-                                  const std::uint32_t* pre, std::uint32_t* slots) {
+__global__ void wallSplitScatterKernel(std::uint32_t n, const std::int32_t* kind, const std::uint32_t* pre,
+                                       std::uint32_t* slots) {
     const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
-    if (k < n && (kind[k] == want) != others) slots[pre[k]] = k;
+    if (k >= n) return;
+    const std::uint32_t w = pre[k];
+    slots[kind[k] == kBoundary ? w : pre[n] + (k - w)] = k;
 }
 
-__global__ void kindStartKernel(std::uint32_t ncell, const std::uint32_t* cell_start, const std::uint32_t* pre,
-                                std::uint32_t* kstart) {
+// start[c] (c <= ncell): cell c's wall range begins; start[ncell + 1 + c]: its other range.
+__global__ void wallSplitStartKernel(std::uint32_t n, std::uint32_t ncell, const std::uint32_t* cell_start,
+                                     const std::uint32_t* pre, std::uint32_t* start) {
     const std::uint32_t c = blockIdx.x * blockDim.x + threadIdx.x;
-    if (c <= ncell) kstart[c] = pre[cell_start[c]];
+    if (c > ncell) return;
+    const std::uint32_t s = cell_start[c], w = pre[s];
+    start[c] = w;
+    start[ncell + 1 + c] = pre[n] + (s - w);
 }
 
 // ---------------------------------------------------------------- per-particle kernels
@@ -499,17 +505,18 @@ struct CudaFluidStepper::Impl {
     void* cub_temp{nullptr};
     std::size_t cub_bytes{0};
     PackedFluid packed{}; // LoopMode::CellTasksPacked on a fluid-only deck only
-    // the tasks of one kind's slots (usesKindTasks(): the cell-task modes). Fluid-only decks:
-    // fluid and wall slots; solid decks: wall slots and the others (the fused force pass's).
-    struct KindTasks {
-        std::uint32_t* pre{nullptr};    // cap + 1: exclusive scan of the kind's flags
-        std::uint32_t* slots{nullptr};  // cap: the kind's slots in slot order
-        std::uint32_t* start{nullptr};  // ncell + 1: each cell's range in `slots`
-        std::uint32_t* offset{nullptr}; // ncell + 1: first task of each cell (last = count)
-        uint2* tasks{nullptr};
+    // the wall / other split (usesKindTasks(): the cell-task modes). The other slots are the
+    // fluid ones on a fluid-only deck, the solids (and any fluid) on a solid deck.
+    struct WallSplit {
+        std::uint32_t* flag{nullptr};   // cap + 1: 1 for a wall slot
+        std::uint32_t* pre{nullptr};    // cap + 1: its exclusive scan
+        std::uint32_t* slots{nullptr};  // cap: wall slots, then the others, each in slot order
+        std::uint32_t* start{nullptr};  // 2 ncell + 2: the pseudo-cells' ranges in `slots`
+        std::uint32_t* count{nullptr};  // 2 ncell + 2: their task counts
+        std::uint32_t* offset{nullptr}; // 2 ncell + 2: their first tasks (last = all tasks)
+        uint2* tasks{nullptr};          // 2 task_cap
     };
-    KindTasks fluid_tasks, wall_tasks, moving_tasks;
-    std::uint32_t* kind_flag{nullptr}; // cap + 1
+    WallSplit split{};
 
     std::uint32_t* cell_start{nullptr}; // ncell + 1
     std::uint8_t* wet{nullptr};         // ncell: the cell holds a particle that is not a wall
@@ -702,21 +709,22 @@ struct CudaFluidStepper::Impl {
         AMALGAM_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(nullptr, scan_bytes, task_count, task_offset,
                                                          static_cast<int>(ncell + 1), stream));
         cub_bytes = std::max(sort_bytes, scan_bytes);
-        fluid_tasks = wall_tasks = moving_tasks = KindTasks{};
-        kind_flag = nullptr;
+        split = WallSplit{};
         if (usesKindTasks()) {
-            kind_flag = alloc<std::uint32_t>(cap + 1);
-            for (KindTasks* k : kindLists()) {
-                k->pre = alloc<std::uint32_t>(cap + 1);
-                k->slots = alloc<std::uint32_t>(cap);
-                k->start = alloc<std::uint32_t>(std::size_t(ncell) + 1);
-                k->offset = alloc<std::uint32_t>(std::size_t(ncell) + 1);
-                k->tasks = alloc<uint2>(task_cap);
-            }
-            std::size_t flag_bytes = 0;
-            AMALGAM_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(nullptr, flag_bytes, kind_flag, wall_tasks.pre,
+            const std::size_t cells2 = 2 * std::size_t(ncell) + 2;
+            split.flag = alloc<std::uint32_t>(cap + 1);
+            split.pre = alloc<std::uint32_t>(cap + 1);
+            split.slots = alloc<std::uint32_t>(cap);
+            split.start = alloc<std::uint32_t>(cells2);
+            split.count = alloc<std::uint32_t>(cells2);
+            split.offset = alloc<std::uint32_t>(cells2);
+            split.tasks = alloc<uint2>(2 * task_cap);
+            std::size_t flag_bytes = 0, count_bytes = 0;
+            AMALGAM_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(nullptr, flag_bytes, split.flag, split.pre,
                                                              static_cast<int>(cap + 1), stream));
-            cub_bytes = std::max(cub_bytes, flag_bytes);
+            AMALGAM_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(nullptr, count_bytes, split.count, split.offset,
+                                                             static_cast<int>(cells2), stream));
+            cub_bytes = std::max({cub_bytes, flag_bytes, count_bytes});
         }
         cub_temp = alloc<unsigned char>(cub_bytes);
         packed = PackedFluid{};
@@ -788,26 +796,16 @@ struct CudaFluidStepper::Impl {
     LoopMode solidLoop() const { return opt.loop == LoopMode::PerParticle ? LoopMode::PerParticle : LoopMode::CellTasks; }
     TaskList taskList() const { return TaskList{tasks, task_offset + ncell}; }
     bool usesKindTasks() const { return opt.kind_tasks && opt.loop != LoopMode::PerParticle; }
-    //! The lists usesKindTasks() builds.
-    std::vector<KindTasks*> kindLists() {
-        if (!usesKindTasks()) return {};
-        if (solids) return {&wall_tasks, &moving_tasks};
-        return {&fluid_tasks, &wall_tasks};
-    }
-    static TaskList listOf(const KindTasks& k, std::uint32_t ncell) {
-        return TaskList{k.tasks, k.offset + ncell, k.slots};
-    }
-    //! The density and force passes' tasks: the fluid slots' where usesKindTasks(), else all slots.
-    TaskList fluidTaskList() const {
-        return usesKindTasks() && !solids ? listOf(fluid_tasks, ncell) : taskList();
-    }
-    //! The solid decks' fused force pass: every slot but the walls' where usesKindTasks().
-    TaskList movingTaskList() const {
-        return usesKindTasks() && solids ? listOf(moving_tasks, ncell) : taskList();
-    }
     //! The wall pass's tasks: the wall slots' where usesKindTasks(), else all slots.
     TaskList wallTaskList() const {
-        return usesKindTasks() ? listOf(wall_tasks, ncell) : taskList();
+        return usesKindTasks() ? TaskList{split.tasks, split.offset + ncell, split.slots} : taskList();
+    }
+    //! The density and force passes' tasks (a solid deck's fused force pass): every slot but the
+    //! walls' where usesKindTasks(), else all slots.
+    TaskList otherTaskList() const {
+        return usesKindTasks()
+                   ? TaskList{split.tasks, split.offset + 2 * std::size_t(ncell) + 1, split.slots, split.offset + ncell + 1}
+                   : taskList();
     }
     std::uint32_t n32() const { return static_cast<std::uint32_t>(n); }
 
@@ -924,9 +922,9 @@ struct CudaFluidStepper::Impl {
         if (n == 0) {
             AMALGAM_CUDA_CHECK(cudaMemsetAsync(cell_start, 0, (std::size_t(ncell) + 1) * sizeof(std::uint32_t), stream));
             AMALGAM_CUDA_CHECK(cudaMemsetAsync(task_offset, 0, (std::size_t(ncell) + 1) * sizeof(std::uint32_t), stream));
-            for (KindTasks* k : kindLists())
-                AMALGAM_CUDA_CHECK(
-                    cudaMemsetAsync(k->offset, 0, (std::size_t(ncell) + 1) * sizeof(std::uint32_t), stream));
+            if (usesKindTasks())
+                AMALGAM_CUDA_CHECK(cudaMemsetAsync(split.offset, 0, (2 * std::size_t(ncell) + 2) * sizeof(std::uint32_t),
+                                                   stream));
             grid_valid = true;
             wet_fresh = false;
             return;
@@ -1013,43 +1011,39 @@ struct CudaFluidStepper::Impl {
                                                              static_cast<int>(ncell + 1), stream));
             taskFillKernel<<<gridFor(ncell, kBlock), kBlock, 0, stream>>>(ncell, cell_start, task_offset, tasks);
             AMALGAM_CUDA_LAUNCHED("task fill");
-            if (usesKindTasks()) {
-                buildKindTasks(wall_tasks, kBoundary, false);
-                if (solids) buildKindTasks(moving_tasks, kBoundary, true);
-                else buildKindTasks(fluid_tasks, kFluid, false);
-            }
+            if (usesKindTasks()) buildWallSplit();
         }
         grid_valid = true;
         wet_fresh = false;
     }
 
-    //! The tasks of kind `want`'s slots of the current sort (of every other kind's with
-    //! `others`; task_count is free after the all-slot tasks: it holds each cell's count here).
-    void buildKindTasks(KindTasks& k, std::int32_t want, bool others) {
+    //! The wall / other split of the current sort and its tasks (WallSplit).
+    void buildWallSplit() {
         const auto* kd = static_cast<const std::int32_t*>(kind);
-        kindFlagKernel<<<gridFor(n + 1, kBlock), kBlock, 0, stream>>>(n32(), kd, want, others, kind_flag);
-        AMALGAM_CUDA_LAUNCHED("kind flags");
+        const std::uint32_t cells = 2 * ncell + 1; // pseudo-cells
+        wallFlagKernel<<<gridFor(n + 1, kBlock), kBlock, 0, stream>>>(n32(), kd, split.flag);
+        AMALGAM_CUDA_LAUNCHED("wall flags");
         std::size_t bytes = cub_bytes;
         AMALGAM_CUDA_CHECK(
-            cub::DeviceScan::ExclusiveSum(cub_temp, bytes, kind_flag, k.pre, static_cast<int>(n + 1), stream));
-        kindScatterKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), kd, want, others, k.pre, k.slots);
-        AMALGAM_CUDA_LAUNCHED("kind slots");
-        kindStartKernel<<<gridFor(std::size_t(ncell) + 1, kBlock), kBlock, 0, stream>>>(ncell, cell_start, k.pre,
-                                                                                       k.start);
-        AMALGAM_CUDA_LAUNCHED("kind cell ranges");
-        taskCountKernel<<<gridFor(std::size_t(ncell) + 1, kBlock), kBlock, 0, stream>>>(ncell, k.start, task_count);
-        AMALGAM_CUDA_LAUNCHED("kind task count");
+            cub::DeviceScan::ExclusiveSum(cub_temp, bytes, split.flag, split.pre, static_cast<int>(n + 1), stream));
+        wallSplitScatterKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), kd, split.pre, split.slots);
+        AMALGAM_CUDA_LAUNCHED("wall split slots");
+        wallSplitStartKernel<<<gridFor(std::size_t(ncell) + 1, kBlock), kBlock, 0, stream>>>(n32(), ncell, cell_start,
+                                                                                            split.pre, split.start);
+        AMALGAM_CUDA_LAUNCHED("wall split ranges");
+        taskCountKernel<<<gridFor(std::size_t(cells) + 1, kBlock), kBlock, 0, stream>>>(cells, split.start, split.count);
+        AMALGAM_CUDA_LAUNCHED("wall split task count");
         bytes = cub_bytes;
-        AMALGAM_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(cub_temp, bytes, task_count, k.offset,
-                                                         static_cast<int>(ncell + 1), stream));
-        taskFillKernel<<<gridFor(ncell, kBlock), kBlock, 0, stream>>>(ncell, k.start, k.offset, k.tasks);
-        AMALGAM_CUDA_LAUNCHED("kind task fill");
+        AMALGAM_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(cub_temp, bytes, split.count, split.offset,
+                                                         static_cast<int>(cells + 1), stream));
+        taskFillKernel<<<gridFor(cells, kBlock), kBlock, 0, stream>>>(cells, split.start, split.offset, split.tasks);
+        AMALGAM_CUDA_LAUNCHED("wall split task fill");
     }
 
     void density() {
         requireGrid("computeDensitySummation");
         Scope t(*this, kDensity);
-        nk.density(fp, view(), grid, n32(), w0, rf[fRHO], opt.loop, fluidTaskList(), stream);
+        nk.density(fp, view(), grid, n32(), w0, rf[fRHO], opt.loop, otherTaskList(), stream);
     }
 
     void walls() {
@@ -1095,7 +1089,7 @@ struct CudaFluidStepper::Impl {
             for (real* f : {rf[fAX], rf[fAY], rf[fAZ], rf[fDRHO], lam})
                 AMALGAM_CUDA_CHECK(cudaMemsetAsync(f, 0, n * sizeof(real), stream));
         }
-        sk.forces(sp, fp, solidView(), grid, n32(), continuity, dt_dev, dt, solidLoop(), movingTaskList(), stream);
+        sk.forces(sp, fp, solidView(), grid, n32(), continuity, dt_dev, dt, solidLoop(), otherTaskList(), stream);
     }
     void solidCorrect(const double* dt_dev, double dt) {
         requireSolids("computeSolidCorrect");
@@ -1118,7 +1112,7 @@ struct CudaFluidStepper::Impl {
             // the fluid tasks leave the other slots alone: they get the zeros of forceZero
             for (int f : {fAX, fAY, fAZ, fDRHO}) AMALGAM_CUDA_CHECK(cudaMemsetAsync(rf[f], 0, n * sizeof(real), stream));
         }
-        nk.forces(fp, view(), grid, n32(), out, opt.loop, fluidTaskList(), packed, stream);
+        nk.forces(fp, view(), grid, n32(), out, opt.loop, otherTaskList(), packed, stream);
     }
 
     void kickDrift(const double* dt_dev, double dt) {

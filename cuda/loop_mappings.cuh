@@ -23,7 +23,7 @@ __device__ __forceinline__ void forEachTask(const TaskList& T, F&& f) {
     const std::uint32_t warp = (blockIdx.x * blockDim.x + threadIdx.x) >> 5;
     const std::uint32_t nwarps = (gridDim.x * blockDim.x) >> 5;
     const std::uint32_t count = *T.count;
-    for (std::uint32_t t = warp; t < count; t += nwarps) {
+    for (std::uint32_t t = (T.first ? *T.first : 0u) + warp; t < count; t += nwarps) {
         const uint2 task = T.tasks[t];
         const std::uint32_t e = task.x + lane;
         if (e < task.y) f(T.slots ? T.slots[e] : e, lane);

@@ -18,12 +18,13 @@ namespace amalgam::gpu::detail {
 
 //! Work items of the cell-task loops: each task is at most 32 consecutive sorted slots of ONE
 //! cell ([x, y)), so the 32 lanes of a warp scan the same 27 cells in lock step. With `slots`,
-//! a task is [x, y) of that list instead: the sorted slots of one kind (fluid, wall) of one cell,
-//! in slot order, so that no lane of a pass idles on a particle of another kind.
+//! a task is [x, y) of that list instead: the wall slots, or the other slots, of one cell, in
+//! slot order, so that no lane of a pass idles on a particle the pass skips.
 struct TaskList {
     const uint2* tasks;
-    const std::uint32_t* count;            //!< device pointer to the number of tasks
-    const std::uint32_t* slots{nullptr};   //!< null: a task's entries are slots themselves
+    const std::uint32_t* count;          //!< device pointer to the end of the list's tasks
+    const std::uint32_t* slots{nullptr}; //!< null: a task's entries are slots themselves
+    const std::uint32_t* first{nullptr}; //!< device pointer to the first task; null: 0
 };
 
 //! Outputs of the wall stage (boundary particles only).

@@ -133,10 +133,10 @@ struct StepperOptions {
     //! no extra memory. 0 (default until it has run on a GPU): always per field. The tests
     //! compare kChunkedReorderMax against 0, bitwise.
     std::size_t fused_gather_max{0};
-    //! The cell-task modes: the wall pass walks tasks of each cell's wall slots; on a fluid-only
-    //! deck the density and force passes walk tasks of its fluid slots, on a solid deck the
-    //! fused force pass tasks of its other (non-wall) slots. Built at each rebuild, about 21 B a
-    //! particle; instead of tasks of all slots, where the other kind's lanes idle. The same
+    //! The cell-task modes: the wall pass walks tasks of each cell's wall slots, the density and
+    //! force passes (a solid deck's fused force pass) tasks of its other slots. One split, built
+    //! at each rebuild, about 13 B a particle; instead of tasks of all slots, where the skipped
+    //! kind's lanes idle. The same
     //! per-particle sums in the same order, so the same bits (tested). false (default until it
     //! has run on a GPU): all-slot tasks.
     bool kind_tasks{false};
