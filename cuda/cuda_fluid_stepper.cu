@@ -728,7 +728,7 @@ struct CudaFluidStepper::Impl {
         }
         cub_temp = alloc<unsigned char>(cub_bytes);
         packed = PackedFluid{};
-        if (usesPacked()) packed = PackedFluid{alloc<Real4>(cap), alloc<Real4>(cap), alloc<PressureKind>(cap)};
+        if (usesPacked()) packed = PackedFluid{alloc<Real4>(cap), alloc<Real4>(cap), alloc<PackedAux>(cap)};
         if (solids) {
             for (real*& f : sf) f = alloc<real>(cap);
             yielded = alloc<std::int32_t>(cap);
@@ -1107,7 +1107,7 @@ struct CudaFluidStepper::Impl {
         }
         Scope t(*this, kForces);
         const ForceOut out{rf[fAX], rf[fAY], rf[fAZ], rf[fDRHO], cfg.domain.dim, continuity};
-        if (usesPacked()) nk.pack(view(), n32(), packed, stream);
+        if (usesPacked()) nk.pack(fp, view(), n32(), packed, stream);
         if (usesKindTasks() && n > 0) {
             // the fluid tasks leave the other slots alone: they get the zeros of forceZero
             for (int f : {fAX, fAY, fAZ, fDRHO}) AMALGAM_CUDA_CHECK(cudaMemsetAsync(rf[f], 0, n * sizeof(real), stream));

@@ -13,7 +13,7 @@
 //!    order of the pairs per particle are those of forEachNeighborAt, so the sums are the same.
 //!  - CellTasksPacked (forces only): as CellTasksQueued, and the queued pairs read the neighbour
 //!    from interleaved copies (PackedFluid, filled by packFluid before the pass): x, y, z, m /
-//!    vx, vy, vz, rho / p, kind, material in three 16-byte loads. The same FluidPoint values reach
+//!    vx, vy, vz, rho / p / rho^2, m / rho, rho / c^2, kind | material in three 16-byte loads. The same FluidPoint values reach
 //!    fluidPairOf, in the same order (forceBodyQueued with a PackedSource instead of a SoaSource).
 //! Included once per variant translation unit, which defines AMALGAM_NEIGHBOR_KERNELS_FACTORY
 //! and AMALGAM_NEIGHBOR_KERNELS_NAME.
@@ -35,6 +35,7 @@ namespace {
 
 constexpr int kNeighborBlock = 128;
 constexpr int kQueue = 32; //!< queued pairs per lane before a flush
+constexpr int kScanUnroll = 4; //!< candidates tested between two votes of the queued passes
 
 // ---------------------------------------------------------------- per-particle bodies
 
@@ -93,32 +94,48 @@ __device__ __forceinline__ void forceBody(const FluidParams& P, const FluidView&
 }
 
 // Where a queued force pass reads particles: the SoA fields (CellTasksQueued) or the packed
-// copies (CellTasksPacked). point(j, xj) gives fluidPoint(V, j)'s values and j's position;
+// copies (CellTasksPacked). point(j, xj) gives fluidPoint(P, V, j)'s values and j's position;
 // position(k) the position a candidate is tested at.
 struct SoaSource {
+    const FluidParams& P;
     const FluidView& V;
     __device__ __forceinline__ FluidPoint point(std::uint32_t j, Vec3& xj) const {
         xj = position(j);
-        return fluidPoint(V, j);
+        return fluidPoint(P, V, j);
     }
     __device__ __forceinline__ Vec3 position(std::uint32_t k) const { return Vec3{V.x[k], V.y[k], V.z[k]}; }
 };
 
-// The wall velocity only where a material is viscous (fluidPairOf reads it nowhere else).
+// The wall velocity only where a material is viscous (fluidPairOf reads it nowhere else); p
+// is not in the copies (fluidPairOf reads only p / rho^2).
+template <bool Viscous>
 struct PackedSource {
-    const PackedFluid& Q;
+    const Real4* __restrict__ xm;
+    const Real4* __restrict__ vr;
+    const PackedAux* __restrict__ aux;
     const FluidView& V;
-    bool viscous;
+    __device__ __forceinline__ PackedSource(const PackedFluid& Q, const FluidView& V_)
+        : xm(Q.xm), vr(Q.vr), aux(Q.aux), V(V_) {}
     __device__ __forceinline__ FluidPoint point(std::uint32_t j, Vec3& xj) const {
-        const Real4 a = Q.xm[j];
-        const Real4 b = Q.vr[j];
-        const PressureKind c = Q.pk[j];
+        const Real4 a = xm[j];
+        const Real4 b = vr[j];
+        const PackedAux c = aux[j];
         xj = Vec3{a.x, a.y, a.z};
-        return FluidPoint{Vec3{b.x, b.y, b.z}, b.w, c.p, a.w, c.kind, c.material,
-                          viscous ? Vec3{V.wvx[j], V.wvy[j], V.wvz[j]} : Vec3{0, 0, 0}};
+        FluidPoint f;
+        f.v = Vec3{b.x, b.y, b.z};
+        f.rho = b.w;
+        f.m = a.w;
+        f.kind = c.kind_material & 0xffff;
+        f.material = c.kind_material >> 16;
+        if (Viscous) f.wv = Vec3{V.wvx[j], V.wvy[j], V.wvz[j]};
+        f.inv_rho = real(1) / f.rho; // as fluidPointQuotients; read only for particle i
+        f.pr2 = c.pr2;
+        f.vol = c.vol;
+        f.hgrad = c.hgrad;
+        return f;
     }
     __device__ __forceinline__ Vec3 position(std::uint32_t k) const {
-        const Real4 a = Q.xm[k];
+        const Real4 a = xm[k];
         return Vec3{a.x, a.y, a.z};
     }
 };
@@ -138,27 +155,45 @@ __device__ __forceinline__ void forceBodyQueued(const FluidParams& P, const Cell
         return;
     }
     FluidAccum acc;
-    int count = 0;
+    // this lane's queue: entries mine[0], mine[32], ...; tail is one past the last queued
+    std::uint32_t* const mine = &queue[0][lane];
+    std::uint32_t* tail = mine;
+    std::uint32_t* const high = mine + 32 * (kQueue - kScanUnroll); // a vote flushes past it
     auto flush = [&]() {
-        for (int k = 0; k < count; ++k) {
+        for (const std::uint32_t* q = mine; q < tail; q += 32) {
             Vec3 xj;
-            const FluidPoint J = src.point(queue[k][lane], xj);
+            const FluidPoint J = src.point(*q, xj);
             // the same expressions as forEachNeighborAt's
             const Vec3 xij{xi.x - xj.x, xi.y - xj.y, xi.z - xj.z};
             fluidPairOf(P, I, J, xij, norm2(xij), acc);
         }
-        count = 0;
+        tail = mine;
+    };
+    const real support2 = P.support2;
+    auto test = [&](std::uint32_t k) {
+        const Vec3 xk = src.position(k);
+        const Vec3 xij{xi.x - xk.x, xi.y - xk.y, xi.z - xk.z};
+        // written unconditionally, kept only by a hit: at most kQueue - 1 entries are queued
+        // here (see the votes below), so the slot is in range
+        *tail = k;
+        tail += norm2(xij) < support2 && k != i ? 32 : 0;
     };
     const CellBlock b = neighborCells(g, xi.x, xi.y, xi.z);
     for (int kz = b.z0; kz <= b.z1; ++kz)
         for (int ky = b.y0; ky <= b.y1; ++ky) {
             const std::uint32_t begin = g.cell_start[g.cellIndex(b.x0, ky, kz)];
             const std::uint32_t end = g.cell_end[g.cellIndex(b.x1, ky, kz)];
-            for (std::uint32_t k = begin; k < end; ++k) {
-                const Vec3 xk = src.position(k);
-                const Vec3 xij{xi.x - xk.x, xi.y - xk.y, xi.z - xk.z};
-                if (norm2(xij) < P.support2 && k != i) queue[count++][lane] = k;
-                if (__any_sync(__activemask(), count == kQueue)) flush();
+            // kScanUnroll candidates between two votes. After every vote at most kQueue -
+            // kScanUnroll entries are queued, so the queue has room for the next group's hits.
+            std::uint32_t k = begin;
+            for (; k + kScanUnroll <= end; k += kScanUnroll) {
+#pragma unroll
+                for (int u = 0; u < kScanUnroll; ++u) test(k + static_cast<std::uint32_t>(u));
+                if (__any_sync(__activemask(), tail > high)) flush();
+            }
+            for (; k < end; ++k) {
+                test(k);
+                if (__any_sync(__activemask(), tail > high)) flush();
             }
         }
     flush();
@@ -211,16 +246,17 @@ __global__ void __launch_bounds__(kNeighborBlock)
                      const TaskList T, const ForceOut out) {
     __shared__ std::uint32_t queue[kNeighborBlock / 32][kQueue][32];
     std::uint32_t(*mine)[32] = queue[threadIdx.x >> 5];
-    const SoaSource src{V};
+    const SoaSource src{P, V};
     forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) { forceBodyQueued(P, g, i, out, src, mine, lane); });
 }
 
+template <bool Viscous>
 __global__ void __launch_bounds__(kNeighborBlock)
     forceTasksPacked(const __grid_constant__ FluidParams P, const FluidView V, const CellGridView g,
-                     const TaskList T, const ForceOut out, const PackedFluid Q, bool viscous) {
+                     const TaskList T, const ForceOut out, const PackedFluid Q) {
     __shared__ std::uint32_t queue[kNeighborBlock / 32][kQueue][32];
     std::uint32_t(*mine)[32] = queue[threadIdx.x >> 5];
-    const PackedSource src{Q, V, viscous};
+    const PackedSource<Viscous> src{Q, V};
     forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) { forceBodyQueued(P, g, i, out, src, mine, lane); });
 }
 
@@ -230,12 +266,14 @@ __global__ void wetCellsKernel(const CellGridView g, const std::int32_t* kind, s
     if (c < ncell) wet[c] = cellHoldsNonWall(g, kind, c);
 }
 
-__global__ void packFluidKernel(const FluidView V, std::uint32_t n, const PackedFluid Q) {
+__global__ void packFluidKernel(const __grid_constant__ FluidParams P, const FluidView V, std::uint32_t n,
+                                const PackedFluid Q) {
     const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
     if (k >= n) return;
-    Q.xm[k] = Real4{V.x[k], V.y[k], V.z[k], V.m[k]};
-    Q.vr[k] = Real4{V.vx[k], V.vy[k], V.vz[k], V.rho[k]};
-    Q.pk[k] = PressureKind{V.p[k], V.kind[k], V.material[k]};
+    const FluidPoint f = fluidPoint(P, V, k); // the quotients as the SoA passes compute them
+    Q.xm[k] = Real4{V.x[k], V.y[k], V.z[k], f.m};
+    Q.vr[k] = Real4{f.v.x, f.v.y, f.v.z, f.rho};
+    Q.aux[k] = PackedAux{f.pr2, f.vol, f.hgrad, (f.kind & 0xffff) | (f.material << 16)};
 }
 
 // ---------------------------------------------------------------- launchers
@@ -247,9 +285,9 @@ void launchWetCells(const CellGridView& g, const std::int32_t* kind, std::uint32
     AMALGAM_CUDA_LAUNCHED("wet cells");
 }
 
-void launchPack(const FluidView& V, std::uint32_t n, const PackedFluid& Q, cudaStream_t s) {
+void launchPack(const FluidParams& P, const FluidView& V, std::uint32_t n, const PackedFluid& Q, cudaStream_t s) {
     if (n == 0) return;
-    packFluidKernel<<<gridFor(n, 256), 256, 0, s>>>(V, n, Q);
+    packFluidKernel<<<gridFor(n, 256), 256, 0, s>>>(P, V, n, Q);
     AMALGAM_CUDA_LAUNCHED("pack");
 }
 
@@ -289,10 +327,14 @@ void launchForces(const FluidParams& P, const FluidView& V, const CellGridView& 
         static const unsigned int blocks = persistentBlocks(forceTasksQueued, kNeighborBlock);
         forceTasksQueued<<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, out);
     } else {
-        bool viscous = false;
-        for (int m = 0; m < P.n_materials; ++m) viscous = viscous || P.mu[m] > 0;
-        static const unsigned int blocks = persistentBlocks(forceTasksPacked, kNeighborBlock);
-        forceTasksPacked<<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, out, Q, viscous);
+        // without a viscous material the pass reads no wall velocity (a kernel of its own)
+        if (P.viscous) {
+            static const unsigned int blocks = persistentBlocks(forceTasksPacked<true>, kNeighborBlock);
+            forceTasksPacked<true><<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, out, Q);
+        } else {
+            static const unsigned int blocks = persistentBlocks(forceTasksPacked<false>, kNeighborBlock);
+            forceTasksPacked<false><<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, out, Q);
+        }
     }
     AMALGAM_CUDA_LAUNCHED("forces");
 }

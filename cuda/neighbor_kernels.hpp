@@ -46,18 +46,20 @@ struct ForceOut {
 };
 
 //! Interleaved copies of what the packed force pass (LoopMode::CellTasksPacked) reads of a
-//! neighbour: three 16-byte loads (32 in double) per pair instead of ten scalar ones.
+//! neighbour: three 16-byte loads (32 in double) per pair instead of eleven scalar loads and three divisions.
 struct alignas(4 * sizeof(real)) Real4 {
     real x, y, z, w;
 };
-struct alignas(16) PressureKind {
-    real p;
-    std::int32_t kind, material;
+//! A neighbour's quotients (FluidPoint: p / rho^2, m / rho, rho / c^2) and its kind and
+//! material (kind in the low 16 bits, material in the high 16).
+struct alignas(4 * sizeof(real)) PackedAux {
+    real pr2, vol, hgrad;
+    std::int32_t kind_material;
 };
 struct PackedFluid {
-    Real4* xm;        //!< x, y, z, m
-    Real4* vr;        //!< vx, vy, vz, rho
-    PressureKind* pk; //!< p, kind, material
+    Real4* xm;      //!< x, y, z, m
+    Real4* vr;      //!< vx, vy, vz, rho
+    PackedAux* aux; //!< p / rho^2, m / rho, rho / c^2, kind | material << 16
 };
 
 struct NeighborKernels {
@@ -72,7 +74,7 @@ struct NeighborKernels {
     void (*wetCells)(const CellGridView& g, const std::int32_t* kind, std::uint32_t ncell, std::uint8_t* wet,
                      cudaStream_t s);
     //! Fills `packed` from the particle fields (slots [0, n)), before a packed force pass.
-    void (*pack)(const FluidView& V, std::uint32_t n, const PackedFluid& packed, cudaStream_t s);
+    void (*pack)(const FluidParams& P, const FluidView& V, std::uint32_t n, const PackedFluid& packed, cudaStream_t s);
     const char* name;
 };
 

@@ -59,7 +59,7 @@ Simulation::Simulation(const Config& cfg, const Communicator& comm) : cfg_(cfg),
     for (int m = 0; m < fp_.n_materials; ++m) {
         const MaterialConfig& mc = cfg_.materials[m];
         fp_.eos[m] = TaitEos(mc.rest_density, mc.sound_speed, mc.gamma);
-        fp_.mu[m] = mc.viscosity;
+        setViscosity(fp_, m, mc.viscosity);
     }
     // the solid module exists only for decks with a solid material: a fluid-only deck
     // allocates no solid field, runs no solid stage and refreshes no solid ghost field
@@ -483,8 +483,9 @@ void Simulation::computeForces(double dt) {
             continue;
         }
         FluidAccum acc;
+        const FluidPoint I = fluidPoint(fp_, V, i);
         forEachNeighborAt(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, fp_.support2,
-                          [&](std::uint32_t j, const Vec3& xij, real r2) { fluidPair(fp_, V, i, j, xij, r2, acc); });
+                          [&](std::uint32_t j, const Vec3& xij, real r2) { fluidPair(fp_, V, I, j, xij, r2, acc); });
         p_.ax[i] = acc.a.x + fp_.g.x;
         p_.ay[i] = acc.a.y + fp_.g.y;
         p_.az[i] = cfg_.domain.dim == 3 ? acc.a.z + fp_.g.z : 0;

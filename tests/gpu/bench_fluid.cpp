@@ -45,9 +45,10 @@ namespace {
 // Floating-point operations counted from the source (include/amalgam/fluid/interact.hpp,
 // sph/kernel.hpp, neighbor/cell_grid.hpp) for the dam-break configuration (alpha > 0,
 // delta > 0, mu = 0): a candidate costs x_ij and r^2 and the compare; a fluid-fluid pair in
-// fluidPair about 100 (9 divisions, 2 square roots); a fluid neighbour in wallPair about 26.
+// fluidPairOf about 55 (one division, one square root; the particles' own quotients come with
+// the points, counted once per particle, not per pair); a fluid neighbour in wallPair about 26.
 constexpr double kFlopsCandidate = 9;
-constexpr double kFlopsFluidPair = 100;
+constexpr double kFlopsFluidPair = 55;
 constexpr double kFlopsWallPair = 26;
 
 struct Result {

@@ -47,94 +47,125 @@ struct FluidParams {
     int n_materials{1};
     TaitEos eos[kMaxMaterials];
     real mu[kMaxMaterials]{}; //!< dynamic viscosity [Pa s]
+    bool viscous{false};      //!< some material has mu > 0 (setViscosity keeps it true)
 };
+
+//! Sets the materials' viscosities and FluidParams::viscous.
+inline void setViscosity(FluidParams& P, int material, real mu) {
+    P.mu[material] = mu;
+    P.viscous = false;
+    for (int m = 0; m < kMaxMaterials; ++m) P.viscous = P.viscous || P.mu[m] > 0;
+}
 
 struct FluidAccum {
     Vec3 a{};
     real drho{0};
 };
 
-//! What fluidPair reads of one particle (besides its position). The CPU loop and most GPU
-//! kernels load it from a FluidView (fluidPoint); the packed GPU force kernel loads the same
-//! values from interleaved copies. Either way fluidPairOf sees the same numbers.
+//! What fluidPair reads of one particle (besides its position), with the quotients of its own
+//! state that the pair sums use (p / rho^2, m / rho and the hydrostatic density gradient), so a
+//! pair pays for none of them. The CPU loop and most GPU kernels build it from a FluidView
+//! (fluidPoint); the packed GPU force kernel loads the same values, computed by the same
+//! function before the pass, from interleaved copies. Either way fluidPairOf sees the same
+//! numbers.
 struct FluidPoint {
     Vec3 v{};
     real rho{0}, p{0}, m{0};
     std::int32_t kind{0}, material{0};
-    Vec3 wv{}; //!< a wall's no-slip velocity (read only by the laminar viscosity)
+    Vec3 wv{};      //!< a wall's no-slip velocity (read only by the laminar viscosity)
+    real inv_rho{0}; //!< 1 / rho
+    real pr2{0};     //!< p / rho^2
+    real vol{0};     //!< m / rho
+    real hgrad{0};   //!< rho^2 / (gamma (p + B)) = rho / c^2 of its material's Tait EOS
 };
 
-AMALGAM_HD_INLINE FluidPoint fluidPoint(const FluidView& V, std::uint32_t j) {
-    return FluidPoint{Vec3{V.vx[j], V.vy[j], V.vz[j]}, V.rho[j], V.p[j], V.m[j], V.kind[j], V.material[j],
-                      Vec3{V.wvx[j], V.wvy[j], V.wvz[j]}};
+//! The quotients of FluidPoint from rho, p, m and the material's EOS (two divisions).
+AMALGAM_HD_INLINE void fluidPointQuotients(const FluidParams& P, FluidPoint& a) {
+    const TaitEos& e = P.eos[a.material];
+    a.inv_rho = real(1) / a.rho;
+    a.pr2 = a.p * (a.inv_rho * a.inv_rho);
+    a.vol = a.m * a.inv_rho;
+    a.hgrad = a.rho * a.rho / (e.gamma * (a.p + e.B));
+}
+
+AMALGAM_HD_INLINE FluidPoint fluidPoint(const FluidParams& P, const FluidView& V, std::uint32_t j) {
+    FluidPoint a{Vec3{V.vx[j], V.vy[j], V.vz[j]}, V.rho[j], V.p[j], V.m[j], V.kind[j], V.material[j],
+                 Vec3{V.wvx[j], V.wvy[j], V.wvz[j]}};
+    fluidPointQuotients(P, a);
+    return a;
 }
 
 //! Contribution of neighbour J to fluid particle I's acceleration and density rate
-//! (x_ij = x_i - x_j, r2 = |x_ij|^2 < support^2).
+//! (x_ij = x_i - x_j, r2 = |x_ij|^2 < support^2). One square root and one division per pair:
+//! the particles' own quotients come with the points, grad W / r needs no division for the
+//! Wendland kernel, and one reciprocal of (r^2 + eta^2)(rho_i + rho_j) serves the artificial
+//! viscosity, the laminar viscosity and the density diffusion.
 AMALGAM_HD_INLINE void fluidPairOf(const FluidParams& P, const FluidPoint& I, const FluidPoint& J, const Vec3& xij,
                                    real r2, FluidAccum& acc) {
     const real r = std::sqrt(r2);
-    const Vec3 gw = P.kernel.gradW(xij, r);
-    const bool wall_j = J.kind == kBoundary;
+    const Vec3 gw = xij * P.kernel.gradWOverR(r);
     const real mj = J.m;
     const real rhoi = I.rho, rhoj = J.rho;
     const int mi = I.material, mjm = J.material;
+    const real d = r2 + P.eta2, rsum = rhoi + rhoj;
+    const real inv_drs = real(1) / (d * rsum);
+    const real inv_d = inv_drs * rsum; // 1 / (r^2 + eta^2)
 
     // continuity, with the wall's own (prescribed) velocity
     const Vec3 vij{I.v.x - J.v.x, I.v.y - J.v.y, I.v.z - J.v.z};
     acc.drho += mj * dot(vij, gw);
 
     // pressure
-    real coef = I.p / (rhoi * rhoi) + J.p / (rhoj * rhoj);
+    real coef = I.pr2 + J.pr2;
 
     // artificial viscosity (27) for approaching pairs
     const real vr = dot(vij, xij);
     if (vr < 0 && (P.av_alpha > 0 || P.av_beta > 0)) {
-        const real h = P.kernel.h;
-        const real omega = h * vr / (r2 + P.eta2);
+        const real omega = P.kernel.h * vr * inv_d;
         const real cbar = real(0.5) * (P.eos[mi].c0 + P.eos[mjm].c0);
-        const real rhobar = real(0.5) * (rhoi + rhoj);
-        coef += (-P.av_alpha * cbar * omega + P.av_beta * omega * omega) / rhobar;
+        // / rhobar = 2 / (rho_i + rho_j)
+        coef += (-P.av_alpha * cbar * omega + P.av_beta * omega * omega) * (2 * d * inv_drs);
     }
     acc.a -= (mj * coef) * gw;
 
     // laminar viscosity (Morris et al. 1997); walls use the extrapolated no-slip velocity
-    const real mu_i = P.mu[mi], mu_j = P.mu[mjm];
-    if (mu_i + mu_j > 0) {
-        const Vec3 vj = wall_j ? J.wv : J.v;
-        const Vec3 vv{I.v.x - vj.x, I.v.y - vj.y, I.v.z - vj.z};
-        const real f = mj * (mu_i + mu_j) * dot(xij, gw) / (rhoi * rhoj * (r2 + P.eta2));
-        acc.a += f * vv;
+    if (P.viscous) {
+        const real mu_i = P.mu[mi], mu_j = P.mu[mjm];
+        if (mu_i + mu_j > 0) {
+            const Vec3 vj = J.kind == kBoundary ? J.wv : J.v;
+            const Vec3 vv{I.v.x - vj.x, I.v.y - vj.y, I.v.z - vj.z};
+            // m_j / (rho_i rho_j (r^2 + eta^2)) = V_j / (rho_i (r^2 + eta^2))
+            const real f = (mu_i + mu_j) * J.vol * dot(xij, gw) * inv_d * I.inv_rho;
+            acc.a += f * vv;
+        }
     }
 
     // density diffusion with hydrostatic correction, fluid-fluid only (not walls, not solids)
     if (P.delta > 0 && I.kind == kFluid && J.kind == kFluid) {
-        const TaitEos& e = P.eos[mi];
-        const real gn = norm(P.g);
-        real drho_h = 0; // hydrostatic part of rho_j - rho_i
-        if (gn > 0) {
-            // depth grows along g: depth_j - depth_i = (x_j - x_i).g/|g| = -x_ij.g/|g|
-            const real ddepth = -dot(xij, P.g) / gn;
-            // Fourtakas et al. 2019 use rho0 ((1 + rho0 g ddepth / B)^(1/gamma) - 1), the
-            // density gradient at the free surface. Deep in a column the Tait hydrostatic
-            // gradient drho/ddepth = rho g / c(rho)^2 is smaller (by 6% at 1 m for
-            // c0 = 10 sqrt(g H)) and the mismatch biases the density next to walls, where
-            // the sum is one-sided. We use the local gradient at the pair's mean state:
-            // rho g / c^2 = rho^2 g / (gamma (p + B)) (Tait: c^2 = gamma (p + B) / rho).
-            const real rbar = real(0.5) * (rhoi + rhoj);
-            const real pbar = real(0.5) * (I.p + J.p);
-            drho_h = gn * ddepth * rbar * rbar / (e.gamma * (pbar + e.B));
-        }
+        // Hydrostatic part of rho_j - rho_i. Depth grows along g: (depth_j - depth_i) |g| =
+        // -x_ij . g. Fourtakas et al. 2019 use rho0 ((1 + rho0 g ddepth / B)^(1/gamma) - 1), the
+        // density gradient at the free surface. Deep in a column the Tait hydrostatic gradient
+        // drho/ddepth = rho g / c(rho)^2 is smaller (by 6% at 1 m for c0 = 10 sqrt(g H)) and the
+        // mismatch biases the density next to walls, where the sum is one-sided. We use the
+        // local gradient, rho / c^2 = rho^2 / (gamma (p + B)) (Tait: c^2 = gamma (p + B) / rho),
+        // averaged over the pair's two particles.
+        const real drho_h = -dot(xij, P.g) * (real(0.5) * (I.hgrad + J.hgrad));
         const real psi = 2 * ((rhoj - rhoi) - drho_h);
         // Laplacian-type sum: sum_j V_j psi (x_ji . gradW) / r^2, with x_ji = -x_ij
-        acc.drho += P.delta * P.kernel.h * e.c0 * (mj / rhoj) * psi * (-dot(xij, gw)) / (r2 + P.eta2);
+        acc.drho += P.delta * P.kernel.h * P.eos[mi].c0 * J.vol * psi * (-dot(xij, gw)) * inv_d;
     }
+}
+
+//! Contribution of neighbour j to fluid particle I (the point of slot i) of a FluidView.
+AMALGAM_HD_INLINE void fluidPair(const FluidParams& P, const FluidView& V, const FluidPoint& I, std::uint32_t j,
+                                 const Vec3& xij, real r2, FluidAccum& acc) {
+    fluidPairOf(P, I, fluidPoint(P, V, j), xij, r2, acc);
 }
 
 //! Contribution of neighbour j to fluid particle i's acceleration and density rate.
 AMALGAM_HD_INLINE void fluidPair(const FluidParams& P, const FluidView& V, std::uint32_t i,
                                  std::uint32_t j, const Vec3& xij, real r2, FluidAccum& acc) {
-    fluidPairOf(P, fluidPoint(V, i), fluidPoint(V, j), xij, r2, acc);
+    fluidPair(P, V, fluidPoint(P, V, i), j, xij, r2, acc);
 }
 
 //! Summation density contribution of j to i (add the self term m_i W(0) separately).

@@ -240,11 +240,13 @@ AMALGAM_HD_INLINE Vec3 wallFriction(real mu, const Vec3& push, const Vec3& shear
 //! particle i's material has wall friction (the wall terms are then also summed apart).
 AMALGAM_HD_INLINE void solidForcePair(const FluidParams& F, const SolidStageParams& S, const FluidView& V,
                                       const solid::SymField& s, const solid::SymField& R, const solid::SymField& B,
-                                      std::uint32_t i, bool solid_i, const SymTensor3& bi, bool friction_i,
-                                      std::uint32_t j, const Vec3& xij, real r2, SolidForceAccum& acc) {
+                                      std::uint32_t i, const FluidPoint& I, bool solid_i, const SymTensor3& bi,
+                                      bool friction_i, std::uint32_t j, const Vec3& xij, real r2,
+                                      SolidForceAccum& acc) {
     // continuity, pressure (plain), artificial and laminar viscosity
-    fluidPair(F, V, i, j, xij, r2, acc.f);
-    const std::int32_t kj = V.kind[j];
+    const FluidPoint J = fluidPoint(F, V, j);
+    fluidPairOf(F, I, J, xij, r2, acc.f);
+    const std::int32_t kj = J.kind;
     const bool solid_j = solid::isSolidKind(kj);
     if (!(solid_i || solid_j)) return;
     const real r = std::sqrt(r2);
@@ -253,7 +255,7 @@ AMALGAM_HD_INLINE void solidForcePair(const FluidParams& F, const SolidStagePara
         // corrected stress terms: sigma_i/rho_i^2 . B_i gw + sigma_j/rho_j^2 . B_j gw
         const Vec3 gi = bi * gw;
         const Vec3 gj = solid_j ? B.get(j) * gw : gw;
-        const real inv2i = real(1) / (V.rho[i] * V.rho[i]), inv2j = real(1) / (V.rho[j] * V.rho[j]);
+        const real inv2i = I.inv_rho * I.inv_rho, inv2j = J.inv_rho * J.inv_rho;
         const real mj = V.m[j];
         // fluidPair added -m_j (p_i/rho_i^2 + p_j/rho_j^2) gw: replace it by the corrected form.
         // A wall only pushes: against a wall both pressures count only in compression (a
@@ -281,7 +283,7 @@ AMALGAM_HD_INLINE void solidForcePair(const FluidParams& F, const SolidStagePara
         // walls enter with their no-slip velocity 2 v_w - v~ (Adami: the mirror of the
         // neighbours' velocity), so the solid sticks at the wall surface, dx/2 outside the
         // last solid layer
-        const real vol = V.m[j] / V.rho[j];
+        const real vol = J.vol;
         const real wx = solid_j ? V.vx[j] : V.wvx[j], wy = solid_j ? V.vy[j] : V.wvy[j],
                    wz = solid_j ? V.vz[j] : V.wvz[j];
         const real dv[3] = {wx - V.vx[i], wy - V.vy[i], wz - V.vz[i]};
@@ -306,9 +308,10 @@ AMALGAM_HD_INLINE SolidForceAccum solidForceSum(const FluidParams& F, const Soli
     const bool solid_i = solid::isSolidKind(V.kind[i]);
     const SymTensor3 bi = solid_i ? B.get(i) : solid::symIdentity();
     const bool friction_i = solid_i && S.wall_mu[V.material[i]] > 0;
+    const FluidPoint I = fluidPoint(F, V, i);
     forEachNeighborAt(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, F.support2,
                       [&](std::uint32_t j, const Vec3& xij, real r2) {
-                          solidForcePair(F, S, V, s, R, B, i, solid_i, bi, friction_i, j, xij, r2, acc);
+                          solidForcePair(F, S, V, s, R, B, i, I, solid_i, bi, friction_i, j, xij, r2, acc);
                       });
     if (solid_i) acc.L = solid::matMul(acc.L, solid::toMat3(bi));
     return acc;

@@ -57,10 +57,25 @@ struct Kernel {
         return -5 * sigma * inv_h * q * t * t * t;
     }
 
+    //! dW/dr / r, so that grad_i W = x_ij * gradWOverR(r). Written out per kernel: the Wendland
+    //! kernel's dW/dr carries a factor q, so its quotient needs no division (r > 0; the value at
+    //! r -> 0 is the limit).
+    AMALGAM_HD_INLINE real gradWOverR(real r) const {
+        const real q = r * inv_h;
+        if (q >= 2) return 0;
+        if (type == KernelType::CubicSpline) {
+            if (q < 1) return sigma * inv_h * inv_h * (-3 + real(2.25) * q);
+            const real t = 2 - q;
+            return -sigma * inv_h * real(0.75) * t * t / r;
+        }
+        const real t = 1 - real(0.5) * q;
+        return -5 * sigma * inv_h * inv_h * t * t * t;
+    }
+
     //! grad_i W(x_i - x_j) for x_ij = x_i - x_j with |x_ij| = r > 0.
     AMALGAM_HD_INLINE Vec3 gradW(const Vec3& xij, real r) const {
         if (r <= 0) return {0, 0, 0};
-        return xij * (dWdr(r) / r);
+        return xij * gradWOverR(r);
     }
 };
 
