@@ -7,14 +7,16 @@
 //!  - CellTasks: a persistent grid of warps walks a task list; a task is <= 32 slots of one
 //!    cell, so a warp's lanes scan identical cell rows (no divergence between cells).
 //!  - CellTasksQueued (forces only): as CellTasks, and the lanes first queue the neighbours
-//!    that pass the cut-off in shared memory and evaluate fluidPairOf on the queue when a lane's
-//!    queue is full, so the expensive pair body runs with (nearly) all lanes active instead of
-//!    the 15% that pass the cut-off per candidate. The candidates, the cut-off test and the
-//!    order of the pairs per particle are those of forEachNeighborAt, so the sums are the same.
+//!    that pass the cut-off in a ring in shared memory; when a lane's ring is nearly full, the
+//!    group evaluates a few queued pairs of every lane (fluidPairOf), so the expensive pair
+//!    body runs with most lanes active instead of the 15% that pass the cut-off per candidate.
+//!    The candidates, the cut-off test and the order of the pairs per particle are those of
+//!    forEachNeighborAt, so the sums are the same.
 //!  - CellTasksPacked (forces only): as CellTasksQueued, and the queued pairs read the neighbour
 //!    from interleaved copies (PackedFluid, filled by packFluid before the pass): x, y, z, m /
-//!    vx, vy, vz, rho / p / rho^2, m / rho, rho / c^2, kind | material in three 16-byte loads. The same FluidPoint values reach
-//!    fluidPairOf, in the same order (forceBodyQueued with a PackedSource instead of a SoaSource).
+//!    vx, vy, vz, rho / p / rho^2, m / rho, rho / c^2, kind | material in three 16-byte loads.
+//!    The same FluidPoint values reach fluidPairOf, in the same order (forceBodyQueued with a
+//!    PackedSource instead of a SoaSource).
 //! Included once per variant translation unit, which defines AMALGAM_NEIGHBOR_KERNELS_FACTORY
 //! and AMALGAM_NEIGHBOR_KERNELS_NAME.
 #pragma once
@@ -34,8 +36,17 @@ namespace amalgam::gpu::detail {
 namespace {
 
 constexpr int kNeighborBlock = 128;
-constexpr int kQueue = 32; //!< queued pairs per lane before a flush
+constexpr int kQueue = 32;     //!< queued pairs per lane (a ring; a power of two)
+//! Blocks per multiprocessor the packed force pass is compiled for: 9 keeps it at 56
+//! registers (56 % occupancy; the shared queues allow 13 blocks).
+constexpr int kPackedMinBlocks = 9;
 constexpr int kScanUnroll = 4; //!< candidates tested between two votes of the queued passes
+//! Pairs a lane evaluates when some lane's queue is nearly full. A warp-efficiency model on
+//! the SPHERIC particles (scripts/gpu/warp_model.py) gives 56 % of lanes busy in the pair
+//! body with 8, against 40 % when every queue is drained (the old scheme).
+constexpr std::uint32_t kDrain = 8;
+static_assert((kQueue & (kQueue - 1)) == 0 && kDrain >= static_cast<std::uint32_t>(kScanUnroll),
+              "the ring needs a power-of-two size, and a drain must make room for a group");
 
 // ---------------------------------------------------------------- per-particle bodies
 
@@ -155,29 +166,34 @@ __device__ __forceinline__ void forceBodyQueued(const FluidParams& P, const Cell
         return;
     }
     FluidAccum acc;
-    // this lane's queue: entries mine[0], mine[32], ...; tail is one past the last queued
+    // This lane's queue, a ring of kQueue entries mine[32 * (e % kQueue)]: head is the next
+    // entry to evaluate, tail one past the last queued (both counting up; tail - head queued).
     std::uint32_t* const mine = &queue[0][lane];
-    std::uint32_t* tail = mine;
-    std::uint32_t* const high = mine + 32 * (kQueue - kScanUnroll); // a vote flushes past it
-    auto flush = [&]() {
-        for (const std::uint32_t* q = mine; q < tail; q += 32) {
+    std::uint32_t head = 0, tail = 0;
+    // evaluate up to `limit` queued pairs, oldest first (the lanes' order of the pairs is the
+    // order they were queued in: the candidates' order)
+    auto drain = [&](std::uint32_t limit) {
+        for (std::uint32_t e = 0; e < limit && head != tail; ++e, ++head) {
             Vec3 xj;
-            const FluidPoint J = src.point(*q, xj);
+            const FluidPoint J = src.point(mine[32 * (head % kQueue)], xj);
             // the same expressions as forEachNeighborAt's
             const Vec3 xij{xi.x - xj.x, xi.y - xj.y, xi.z - xj.z};
             fluidPairOf(P, I, J, xij, norm2(xij), acc);
         }
-        tail = mine;
     };
     const real support2 = P.support2;
     auto test = [&](std::uint32_t k) {
         const Vec3 xk = src.position(k);
         const Vec3 xij{xi.x - xk.x, xi.y - xk.y, xi.z - xk.z};
         // written unconditionally, kept only by a hit: at most kQueue - 1 entries are queued
-        // here (see the votes below), so the slot is in range
-        *tail = k;
-        tail += norm2(xij) < support2 && k != i ? 32 : 0;
+        // here (see the votes below), so the slot is free
+        mine[32 * (tail % kQueue)] = k;
+        tail += norm2(xij) < support2 && k != i ? 1u : 0u;
     };
+    // When a lane's queue might not hold the next group's hits, the group evaluates kDrain
+    // queued pairs of every lane (fewer where a lane has fewer): the full lane makes room, and
+    // the others keep the rest of theirs for later, so fewer lanes idle than in a full drain.
+    auto full = [&]() { return tail - head > static_cast<std::uint32_t>(kQueue - kScanUnroll); };
     const CellBlock b = neighborCells(g, xi.x, xi.y, xi.z);
     for (int kz = b.z0; kz <= b.z1; ++kz)
         for (int ky = b.y0; ky <= b.y1; ++ky) {
@@ -189,14 +205,14 @@ __device__ __forceinline__ void forceBodyQueued(const FluidParams& P, const Cell
             for (; k + kScanUnroll <= end; k += kScanUnroll) {
 #pragma unroll
                 for (int u = 0; u < kScanUnroll; ++u) test(k + static_cast<std::uint32_t>(u));
-                if (__any_sync(__activemask(), tail > high)) flush();
+                if (__any_sync(__activemask(), full())) drain(kDrain);
             }
             for (; k < end; ++k) {
                 test(k);
-                if (__any_sync(__activemask(), tail > high)) flush();
+                if (__any_sync(__activemask(), full())) drain(kDrain);
             }
         }
-    flush();
+    drain(kQueue);
     forceStore(P, i, acc, out);
 }
 
@@ -251,7 +267,7 @@ __global__ void __launch_bounds__(kNeighborBlock)
 }
 
 template <bool Viscous>
-__global__ void __launch_bounds__(kNeighborBlock)
+__global__ void __launch_bounds__(kNeighborBlock, kPackedMinBlocks)
     forceTasksPacked(const __grid_constant__ FluidParams P, const FluidView V, const CellGridView g,
                      const TaskList T, const ForceOut out, const PackedFluid Q) {
     __shared__ std::uint32_t queue[kNeighborBlock / 32][kQueue][32];
