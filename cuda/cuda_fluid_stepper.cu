@@ -1089,7 +1089,9 @@ struct CudaFluidStepper::Impl {
             for (real* f : {rf[fAX], rf[fAY], rf[fAZ], rf[fDRHO], lam})
                 AMALGAM_CUDA_CHECK(cudaMemsetAsync(f, 0, n * sizeof(real), stream));
         }
-        sk.forces(sp, fp, solidView(), grid, n32(), continuity, dt_dev, dt, solidLoop(), otherTaskList(), stream);
+        const LoopMode mode = opt.queued_solid && solidLoop() == LoopMode::CellTasks ? LoopMode::CellTasksQueued
+                                                                                     : solidLoop();
+        sk.forces(sp, fp, solidView(), grid, n32(), continuity, dt_dev, dt, mode, otherTaskList(), stream);
     }
     void solidCorrect(const double* dt_dev, double dt) {
         requireSolids("computeSolidCorrect");

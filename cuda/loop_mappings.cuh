@@ -12,6 +12,8 @@
 #include "cuda_util.cuh"
 #include "neighbor_kernels.hpp"
 
+#include <amalgam/neighbor/cell_grid.hpp>
+
 #include <cstdint>
 
 namespace amalgam::gpu::detail {
@@ -30,6 +32,93 @@ __device__ __forceinline__ void forEachTask(const TaskList& T, F&& f) {
         __syncwarp();
     }
 }
+
+// ---------------------------------------------------------------- queued neighbour loop
+
+constexpr int kQueue = 32;     //!< queued pairs per lane (a ring; a power of two)
+constexpr int kScanUnroll = 4; //!< candidates tested between two votes
+//! Pairs a lane evaluates when some lane's queue is nearly full. A warp-efficiency model on
+//! the SPHERIC particles (scripts/gpu/warp_model.py) gives 56 % of lanes busy in the pair
+//! body with 8, against 40 % when every queue is drained.
+constexpr std::uint32_t kDrain = 8;
+static_assert((kQueue & (kQueue - 1)) == 0 && kDrain >= static_cast<std::uint32_t>(kScanUnroll),
+              "the ring needs a power-of-two size, and a drain must make room for a group");
+
+//! forEachNeighborAt for the lanes of a converged group (a cell task; direct views only: the
+//! neighbour index is the sorted entry): every lane tests every candidate of its cell rows
+//! (the same candidates, order, cut-off and self test) and queues the hits in a ring of
+//! kQueue entries in shared memory (`mine`: the lane's column of a [kQueue][32] array). When
+//! a lane's ring might not hold the next group's hits, every lane evaluates up to kDrain of
+//! its queued pairs, oldest first; the rest at the end. So f(j, x_ij, r^2) sees the pairs of
+//! forEachNeighborAt, in its order, with the same x_ij and r^2, while the expensive pair body
+//! runs with most lanes busy instead of the 15 % that pass the cut-off per candidate.
+//! `pos(k)` is candidate k's position.
+template <class Pos, class F>
+__device__ __forceinline__ void forEachNeighborQueued(const CellGridView& g, const Pos& pos, const Vec3& xi,
+                                                      std::uint32_t self, real support2, std::uint32_t* mine,
+                                                      F&& f) {
+    // head: the next entry to evaluate, tail: one past the last queued (both counting up)
+    std::uint32_t head = 0, tail = 0;
+    auto drain = [&](std::uint32_t limit) {
+        for (std::uint32_t e = 0; e < limit && head != tail; ++e, ++head) {
+            const std::uint32_t j = mine[32 * (head % kQueue)];
+            const Vec3 xj = pos(j);
+            const Vec3 xij{xi.x - xj.x, xi.y - xj.y, xi.z - xj.z}; // forEachNeighborAt's expressions
+            f(j, xij, norm2(xij));
+        }
+    };
+    auto test = [&](std::uint32_t k) {
+        const Vec3 xk = pos(k);
+        const Vec3 xij{xi.x - xk.x, xi.y - xk.y, xi.z - xk.z};
+        // written unconditionally, kept only by a hit: at most kQueue - 1 entries are queued
+        // here (see the votes below), so the slot is free
+        mine[32 * (tail % kQueue)] = k;
+        tail += norm2(xij) < support2 && k != self ? 1u : 0u;
+    };
+    auto full = [&]() { return tail - head > static_cast<std::uint32_t>(kQueue - kScanUnroll); };
+    const CellBlock b = neighborCells(g, xi.x, xi.y, xi.z);
+    for (int kz = b.z0; kz <= b.z1; ++kz)
+        for (int ky = b.y0; ky <= b.y1; ++ky) {
+            const std::uint32_t begin = g.cell_start[g.cellIndex(b.x0, ky, kz)];
+            const std::uint32_t end = g.cell_end[g.cellIndex(b.x1, ky, kz)];
+            // kScanUnroll candidates between two votes; after every vote at most kQueue -
+            // kScanUnroll entries are queued, so the ring has room for the next group's hits
+            std::uint32_t k = begin;
+            for (; k + kScanUnroll <= end; k += kScanUnroll) {
+#pragma unroll
+                for (int u = 0; u < kScanUnroll; ++u) test(k + static_cast<std::uint32_t>(u));
+                if (__any_sync(__activemask(), full())) drain(kDrain);
+            }
+            for (; k < end; ++k) {
+                test(k);
+                if (__any_sync(__activemask(), full())) drain(kDrain);
+            }
+        }
+    drain(kQueue);
+}
+
+//! The positions of a SoA view as a candidate-position functor.
+struct SoaPositions {
+    const real *x, *y, *z;
+    __device__ __forceinline__ Vec3 operator()(std::uint32_t k) const { return Vec3{x[k], y[k], z[k]}; }
+};
+
+//! A neighbour loop for the HD stage bodies that take one (solidForceBodyWith): the queued
+//! loop over the lane's ring. Callable from host-device code; it runs on the device only.
+struct QueuedNeighbors {
+    CellGridView g;
+    SoaPositions pos;
+    real support2;
+    std::uint32_t* mine;
+    template <class F>
+    AMALGAM_HD_INLINE void operator()(std::uint32_t self, const Vec3& xi, F&& f) const {
+#ifdef __CUDA_ARCH__
+        forEachNeighborQueued(g, pos, xi, self, support2, mine, f);
+#else
+        (void)self, (void)xi, (void)f; // never instantiated for the host side of a call
+#endif
+    }
+};
 
 //! Multiprocessors of the current device (asked once).
 inline int multiprocessors() {

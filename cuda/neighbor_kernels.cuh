@@ -36,17 +36,9 @@ namespace amalgam::gpu::detail {
 namespace {
 
 constexpr int kNeighborBlock = 128;
-constexpr int kQueue = 32;     //!< queued pairs per lane (a ring; a power of two)
 //! Blocks per multiprocessor the packed force pass is compiled for: 9 keeps it at 56
 //! registers (56 % occupancy; the shared queues allow 13 blocks).
 constexpr int kPackedMinBlocks = 9;
-constexpr int kScanUnroll = 4; //!< candidates tested between two votes of the queued passes
-//! Pairs a lane evaluates when some lane's queue is nearly full. A warp-efficiency model on
-//! the SPHERIC particles (scripts/gpu/warp_model.py) gives 56 % of lanes busy in the pair
-//! body with 8, against 40 % when every queue is drained (the old scheme).
-constexpr std::uint32_t kDrain = 8;
-static_assert((kQueue & (kQueue - 1)) == 0 && kDrain >= static_cast<std::uint32_t>(kScanUnroll),
-              "the ring needs a power-of-two size, and a drain must make room for a group");
 
 // ---------------------------------------------------------------- per-particle bodies
 
@@ -151,10 +143,8 @@ struct PackedSource {
     }
 };
 
-// The force sum with a per-lane queue: every lane of a converged group tests every candidate
-// of its cell rows (forEachNeighborAt's candidates, order, cut-off and self test) and queues
-// the neighbours; when any lane of the group has a full queue, the group evaluates its queues
-// (in order) together, so fluidPairOf runs with (nearly) all lanes active.
+// The force sum over the queued neighbour loop (forEachNeighborQueued): the pairs of
+// forEachNeighborAt in its order, evaluated with most lanes of the group busy.
 template <class Source>
 __device__ __forceinline__ void forceBodyQueued(const FluidParams& P, const CellGridView& g, std::uint32_t i,
                                                 const ForceOut& out, const Source& src, std::uint32_t (*queue)[32],
@@ -166,53 +156,13 @@ __device__ __forceinline__ void forceBodyQueued(const FluidParams& P, const Cell
         return;
     }
     FluidAccum acc;
-    // This lane's queue, a ring of kQueue entries mine[32 * (e % kQueue)]: head is the next
-    // entry to evaluate, tail one past the last queued (both counting up; tail - head queued).
-    std::uint32_t* const mine = &queue[0][lane];
-    std::uint32_t head = 0, tail = 0;
-    // evaluate up to `limit` queued pairs, oldest first (the lanes' order of the pairs is the
-    // order they were queued in: the candidates' order)
-    auto drain = [&](std::uint32_t limit) {
-        for (std::uint32_t e = 0; e < limit && head != tail; ++e, ++head) {
+    forEachNeighborQueued(
+        g, [&](std::uint32_t k) { return src.position(k); }, xi, i, P.support2, &queue[0][lane],
+        [&](std::uint32_t j, const Vec3& xij, real r2) {
             Vec3 xj;
-            const FluidPoint J = src.point(mine[32 * (head % kQueue)], xj);
-            // the same expressions as forEachNeighborAt's
-            const Vec3 xij{xi.x - xj.x, xi.y - xj.y, xi.z - xj.z};
-            fluidPairOf(P, I, J, xij, norm2(xij), acc);
-        }
-    };
-    const real support2 = P.support2;
-    auto test = [&](std::uint32_t k) {
-        const Vec3 xk = src.position(k);
-        const Vec3 xij{xi.x - xk.x, xi.y - xk.y, xi.z - xk.z};
-        // written unconditionally, kept only by a hit: at most kQueue - 1 entries are queued
-        // here (see the votes below), so the slot is free
-        mine[32 * (tail % kQueue)] = k;
-        tail += norm2(xij) < support2 && k != i ? 1u : 0u;
-    };
-    // When a lane's queue might not hold the next group's hits, the group evaluates kDrain
-    // queued pairs of every lane (fewer where a lane has fewer): the full lane makes room, and
-    // the others keep the rest of theirs for later, so fewer lanes idle than in a full drain.
-    auto full = [&]() { return tail - head > static_cast<std::uint32_t>(kQueue - kScanUnroll); };
-    const CellBlock b = neighborCells(g, xi.x, xi.y, xi.z);
-    for (int kz = b.z0; kz <= b.z1; ++kz)
-        for (int ky = b.y0; ky <= b.y1; ++ky) {
-            const std::uint32_t begin = g.cell_start[g.cellIndex(b.x0, ky, kz)];
-            const std::uint32_t end = g.cell_end[g.cellIndex(b.x1, ky, kz)];
-            // kScanUnroll candidates between two votes. After every vote at most kQueue -
-            // kScanUnroll entries are queued, so the queue has room for the next group's hits.
-            std::uint32_t k = begin;
-            for (; k + kScanUnroll <= end; k += kScanUnroll) {
-#pragma unroll
-                for (int u = 0; u < kScanUnroll; ++u) test(k + static_cast<std::uint32_t>(u));
-                if (__any_sync(__activemask(), full())) drain(kDrain);
-            }
-            for (; k < end; ++k) {
-                test(k);
-                if (__any_sync(__activemask(), full())) drain(kDrain);
-            }
-        }
-    drain(kQueue);
+            const FluidPoint J = src.point(j, xj);
+            fluidPairOf(P, I, J, xij, r2, acc);
+        });
     forceStore(P, i, acc, out);
 }
 

@@ -4,8 +4,9 @@
 //! that the CPU loop calls (solidPredictBody, solidCorrectionBody, solidForceBody,
 //! solidCorrectBody in include/amalgam/solver/solid_stages.hpp); only the mapping of threads
 //! to particles is the GPU's. The neighbour passes run one thread per sorted slot
-//! (LoopMode::PerParticle) or over cell tasks (CellTasks; CellTasksQueued uses CellTasks here:
-//! the fused solid pair body is not queued). The direct device view makes the neighbour
+//! (LoopMode::PerParticle) or over cell tasks (CellTasks); the fused force pass also over the
+//! queued neighbour loop (CellTasksQueued: the stepper passes it with
+//! StepperOptions::queued_solid, else CellTasks). The direct device view makes the neighbour
 //! arguments of the bodies the particle arrays themselves (xs = V.x: slot k is sorted entry k).
 //! Included once per variant translation unit, which defines AMALGAM_SOLID_KERNELS_FACTORY and
 //! AMALGAM_SOLID_KERNELS_NAME.
@@ -80,6 +81,21 @@ __global__ void __launch_bounds__(kSolidBlock)
     });
 }
 
+// The fused force pass over the queued neighbour loop: the same pairs in the same order as
+// solidForceTasks, with the solid pair body evaluated by most lanes of a task at once.
+__global__ void __launch_bounds__(kSolidBlock)
+    solidForceTasksQueued(const __grid_constant__ SolidStageParams P, const __grid_constant__ FluidParams F,
+                          const SolidStageView A, const CellGridView g, const TaskList T, bool continuity,
+                          const double* dt_dev, double dt) {
+    __shared__ std::uint32_t queue[kSolidBlock / 32][kQueue][32];
+    std::uint32_t(*mine)[32] = queue[threadIdx.x >> 5];
+    const real d = static_cast<real>(stepDt(dt_dev, dt));
+    forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) {
+        const QueuedNeighbors loop{g, SoaPositions{A.V.x, A.V.y, A.V.z}, F.support2, &mine[0][lane]};
+        solidForceBodyWith(P, F, A, loop, continuity, d, i);
+    });
+}
+
 // ---------------------------------------------------------------- launchers
 
 void launchSolidPredict(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A, std::uint32_t n,
@@ -114,6 +130,9 @@ void launchSolidForces(const SolidStageParams& P, const FluidParams& F, const So
     if (n == 0) return;
     if (mode == LoopMode::PerParticle) {
         solidForcePerParticle<<<gridFor(n, kSolidBlock), kSolidBlock, 0, s>>>(P, F, A, g, n, continuity, dt_dev, dt);
+    } else if (mode == LoopMode::CellTasksQueued) {
+        static const unsigned int blocks = persistentBlocks(solidForceTasksQueued, kSolidBlock);
+        solidForceTasksQueued<<<blocks, kSolidBlock, 0, s>>>(P, F, A, g, T, continuity, dt_dev, dt);
     } else {
         static const unsigned int blocks = persistentBlocks(solidForceTasks, kSolidBlock);
         solidForceTasks<<<blocks, kSolidBlock, 0, s>>>(P, F, A, g, T, continuity, dt_dev, dt);

@@ -140,6 +140,11 @@ struct StepperOptions {
     //! per-particle sums in the same order, so the same bits (tested). false (default until it
     //! has run on a GPU): all-slot tasks.
     bool kind_tasks{false};
+    //! The cell-task modes on a solid deck: the fused force pass queues each lane's neighbours
+    //! and evaluates them with most lanes busy (the fluid's queued loop), instead of the pair
+    //! body under the cut-off test. The same pairs in the same order (tested bitwise). false
+    //! (default until it has run on a GPU): the plain cell-task loop.
+    bool queued_solid{false};
     //! Record cudaEvents around every stage (StageTimes). Off in graph mode.
     bool time_stages{false};
     //! Margin of the cell grid beyond the domain [m] (Simulation's: 2 support + skin with

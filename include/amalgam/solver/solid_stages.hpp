@@ -299,22 +299,44 @@ AMALGAM_HD_INLINE void solidForcePair(const FluidParams& F, const SolidStagePara
     }
 }
 
-//! The whole neighbour loop of stage 2b for one particle; returns the accumulators.
-AMALGAM_HD_INLINE SolidForceAccum solidForceSum(const FluidParams& F, const SolidStageParams& S, const FluidView& V,
-                                                const solid::SymField& s, const solid::SymField& R,
-                                                const solid::SymField& B, const CellGridView& g, const real* xs,
-                                                const real* ys, const real* zs, std::uint32_t i) {
+//! forEachNeighborAt over a cell grid view as a neighbour-loop functor: loop(i, x_i, f) calls
+//! f(j, x_ij, r^2) for every neighbour j of particle i. The stage bodies that take a loop
+//! (solidForceBodyWith) get this on the CPU; a GPU kernel may pass a loop of its own that
+//! visits the same pairs in the same order (cuda/loop_mappings.cuh: QueuedNeighbors).
+struct DirectNeighbors {
+    CellGridView g;
+    const real *xs, *ys, *zs;
+    real support2;
+    template <class F>
+    AMALGAM_HD_INLINE void operator()(std::uint32_t self, const Vec3& xi, F&& f) const {
+        forEachNeighborAt(g, xs, ys, zs, xi.x, xi.y, xi.z, self, support2, f);
+    }
+};
+
+//! The whole neighbour loop of stage 2b for one particle, over `loop`; returns the accumulators.
+template <class Loop>
+AMALGAM_HD_INLINE SolidForceAccum solidForceSumWith(const FluidParams& F, const SolidStageParams& S,
+                                                    const FluidView& V, const solid::SymField& s,
+                                                    const solid::SymField& R, const solid::SymField& B,
+                                                    const Loop& loop, std::uint32_t i) {
     SolidForceAccum acc;
     const bool solid_i = solid::isSolidKind(V.kind[i]);
     const SymTensor3 bi = solid_i ? B.get(i) : solid::symIdentity();
     const bool friction_i = solid_i && S.wall_mu[V.material[i]] > 0;
     const FluidPoint I = fluidPoint(F, V, i);
-    forEachNeighborAt(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, F.support2,
-                      [&](std::uint32_t j, const Vec3& xij, real r2) {
-                          solidForcePair(F, S, V, s, R, B, i, I, solid_i, bi, friction_i, j, xij, r2, acc);
-                      });
+    loop(i, Vec3{V.x[i], V.y[i], V.z[i]}, [&](std::uint32_t j, const Vec3& xij, real r2) {
+        solidForcePair(F, S, V, s, R, B, i, I, solid_i, bi, friction_i, j, xij, r2, acc);
+    });
     if (solid_i) acc.L = solid::matMul(acc.L, solid::toMat3(bi));
     return acc;
+}
+
+//! The whole neighbour loop of stage 2b for one particle; returns the accumulators.
+AMALGAM_HD_INLINE SolidForceAccum solidForceSum(const FluidParams& F, const SolidStageParams& S, const FluidView& V,
+                                                const solid::SymField& s, const solid::SymField& R,
+                                                const solid::SymField& B, const CellGridView& g, const real* xs,
+                                                const real* ys, const real* zs, std::uint32_t i) {
+    return solidForceSumWith(F, S, V, s, R, B, DirectNeighbors{g, xs, ys, zs, F.support2}, i);
 }
 
 // ------------------------------------------------------------------ stage bodies (HD)
@@ -398,10 +420,11 @@ AMALGAM_HD_INLINE bool solidCorrectionBody(const SolidStageParams& P, const Flui
 //! Stage 2b, particle i of any kind: a (with gravity; 0 for walls and fixed solids), drho
 //! (fluids when `continuity`; solids always), and for solids ds and the multiplier.
 //! `dt` is the step's (0 for an evaluation without a step): the wall friction of a solid needs
-//! it and the half-kick velocity A.vh* (null outside a step: no friction).
-AMALGAM_HD_INLINE void solidForceBody(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
-                                      const CellGridView& g, const real* xs, const real* ys, const real* zs,
-                                      bool continuity, real dt, std::uint32_t i) {
+//! it and the half-kick velocity A.vh* (null outside a step: no friction). The neighbours come
+//! from `loop` (DirectNeighbors, or a GPU loop of the same pairs in the same order).
+template <class Loop>
+AMALGAM_HD_INLINE void solidForceBodyWith(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
+                                          const Loop& loop, bool continuity, real dt, std::uint32_t i) {
     const std::int32_t k = A.V.kind[i];
     A.W.lam[i] = 0;
     if (!hasOwnDensity(k)) {
@@ -409,7 +432,7 @@ AMALGAM_HD_INLINE void solidForceBody(const SolidStageParams& P, const FluidPara
         A.drho[i] = 0;
         return;
     }
-    const SolidForceAccum acc = solidForceSum(F, P, A.V, A.S.s, A.S.R, A.S.B, g, xs, ys, zs, i);
+    const SolidForceAccum acc = solidForceSumWith(F, P, A.V, A.S.s, A.S.R, A.S.B, loop, i);
     if (movesKind(k)) {
         Vec3 a{acc.f.a.x + F.g.x, acc.f.a.y + F.g.y, P.dim == 3 ? acc.f.a.z + F.g.z : real(0)};
         const real mu = solid::isSolidKind(k) ? P.wall_mu[A.V.material[i]] : real(0);
@@ -432,6 +455,13 @@ AMALGAM_HD_INLINE void solidForceBody(const SolidStageParams& P, const FluidPara
         A.S.ds.set(i, ds);
         A.W.lam[i] = lam;
     }
+}
+
+//! Stage 2b over the grid view g and sorted positions xs, ys, zs (forEachNeighborAt).
+AMALGAM_HD_INLINE void solidForceBody(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
+                                      const CellGridView& g, const real* xs, const real* ys, const real* zs,
+                                      bool continuity, real dt, std::uint32_t i) {
+    solidForceBodyWith(P, F, A, DirectNeighbors{g, xs, ys, zs, F.support2}, continuity, dt, i);
 }
 
 //! Stage 3, particle i (solids only), after the second kick set rho: s, p, eps_p, yielded.
