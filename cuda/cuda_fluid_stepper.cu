@@ -583,6 +583,10 @@ struct CudaFluidStepper::Impl {
             AMALGAM_CUDA_CHECK(cudaGetDeviceCount(&count));
             AMALGAM_CUDA_CHECK(cudaSetDevice(opt.device % std::max(count, 1)));
         }
+        if (opt.queue_drain < kQueueDrainMin || opt.queue_drain > kQueueDrainMax)
+            throw std::invalid_argument("StepperOptions::queue_drain = " + std::to_string(opt.queue_drain) +
+                                        ": expected " + std::to_string(kQueueDrainMin) + " to " +
+                                        std::to_string(kQueueDrainMax));
         nk = opt.fast_math ? neighborKernelsFast() : neighborKernelsPrecise();
         if (opt.use_graph) opt.time_stages = false;
         continuity = cfg.sph.density == DensityMethod::Continuity;
@@ -1091,7 +1095,8 @@ struct CudaFluidStepper::Impl {
         }
         const LoopMode mode = opt.queued_solid && solidLoop() == LoopMode::CellTasks ? LoopMode::CellTasksQueued
                                                                                      : solidLoop();
-        sk.forces(sp, fp, solidView(), grid, n32(), continuity, dt_dev, dt, mode, otherTaskList(), stream);
+        sk.forces(sp, fp, solidView(), grid, n32(), continuity, dt_dev, dt, mode, opt.queue_drain, otherTaskList(),
+                  stream);
     }
     void solidCorrect(const double* dt_dev, double dt) {
         requireSolids("computeSolidCorrect");
@@ -1108,7 +1113,7 @@ struct CudaFluidStepper::Impl {
             return;
         }
         Scope t(*this, kForces);
-        const ForceOut out{rf[fAX], rf[fAY], rf[fAZ], rf[fDRHO], cfg.domain.dim, continuity};
+        const ForceOut out{rf[fAX], rf[fAY], rf[fAZ], rf[fDRHO], cfg.domain.dim, continuity, opt.queue_drain};
         if (usesPacked()) nk.pack(fp, view(), n32(), packed, stream);
         if (usesKindTasks() && n > 0) {
             // the fluid tasks leave the other slots alone: they get the zeros of forceZero

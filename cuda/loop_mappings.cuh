@@ -12,6 +12,8 @@
 #include "cuda_util.cuh"
 #include "neighbor_kernels.hpp"
 
+#include <amalgam/gpu/cuda_fluid.hpp>
+
 #include <amalgam/neighbor/cell_grid.hpp>
 
 #include <cstdint>
@@ -37,26 +39,24 @@ __device__ __forceinline__ void forEachTask(const TaskList& T, F&& f) {
 
 constexpr int kQueue = 32;     //!< queued pairs per lane (a ring; a power of two)
 constexpr int kScanUnroll = 4; //!< candidates tested between two votes
-//! Pairs a lane evaluates when some lane's queue is nearly full. A warp-efficiency model on
-//! the SPHERIC particles (scripts/gpu/warp_model.py) gives 56 % of lanes busy in the pair
-//! body with 8, against 40 % when every queue is drained.
-constexpr std::uint32_t kDrain = 8;
-static_assert((kQueue & (kQueue - 1)) == 0 && kDrain >= static_cast<std::uint32_t>(kScanUnroll),
-              "the ring needs a power-of-two size, and a drain must make room for a group");
+static_assert((kQueue & (kQueue - 1)) == 0, "the ring needs a power-of-two size");
+static_assert(kQueueDrainMin >= static_cast<std::uint32_t>(kScanUnroll) && kQueueDrainMax == kQueue,
+              "a drain must make room for a group, and the largest drains a whole queue");
 
 //! forEachNeighborAt for the lanes of a converged group (a cell task; direct views only: the
 //! neighbour index is the sorted entry): every lane tests every candidate of its cell rows
 //! (the same candidates, order, cut-off and self test) and queues the hits in a ring of
 //! kQueue entries in shared memory (`mine`: the lane's column of a [kQueue][32] array). When
-//! a lane's ring might not hold the next group's hits, every lane evaluates up to kDrain of
-//! its queued pairs, oldest first; the rest at the end. So f(j, x_ij, r^2) sees the pairs of
+//! a lane's ring might not hold the next group's hits, every lane evaluates up to `drain`
+//! (kQueueDrainMin..kQueue, StepperOptions::queue_drain) of its queued pairs, oldest first;
+//! the rest at the end. So f(j, x_ij, r^2) sees the pairs of
 //! forEachNeighborAt, in its order, with the same x_ij and r^2, while the expensive pair body
 //! runs with most lanes busy instead of the 15 % that pass the cut-off per candidate.
 //! `pos(k)` is candidate k's position.
 template <class Pos, class F>
 __device__ __forceinline__ void forEachNeighborQueued(const CellGridView& g, const Pos& pos, const Vec3& xi,
                                                       std::uint32_t self, real support2, std::uint32_t* mine,
-                                                      F&& f) {
+                                                      std::uint32_t drain_limit, F&& f) {
     // head: the next entry to evaluate, tail: one past the last queued (both counting up)
     std::uint32_t head = 0, tail = 0;
     auto drain = [&](std::uint32_t limit) {
@@ -87,11 +87,11 @@ __device__ __forceinline__ void forEachNeighborQueued(const CellGridView& g, con
             for (; k + kScanUnroll <= end; k += kScanUnroll) {
 #pragma unroll
                 for (int u = 0; u < kScanUnroll; ++u) test(k + static_cast<std::uint32_t>(u));
-                if (__any_sync(__activemask(), full())) drain(kDrain);
+                if (__any_sync(__activemask(), full())) drain(drain_limit);
             }
             for (; k < end; ++k) {
                 test(k);
-                if (__any_sync(__activemask(), full())) drain(kDrain);
+                if (__any_sync(__activemask(), full())) drain(drain_limit);
             }
         }
     drain(kQueue);
@@ -110,10 +110,11 @@ struct QueuedNeighbors {
     SoaPositions pos;
     real support2;
     std::uint32_t* mine;
+    std::uint32_t drain;
     template <class F>
     AMALGAM_HD_INLINE void operator()(std::uint32_t self, const Vec3& xi, F&& f) const {
 #ifdef __CUDA_ARCH__
-        forEachNeighborQueued(g, pos, xi, self, support2, mine, f);
+        forEachNeighborQueued(g, pos, xi, self, support2, mine, drain, f);
 #else
         (void)self, (void)xi, (void)f; // never instantiated for the host side of a call
 #endif

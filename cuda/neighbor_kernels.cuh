@@ -36,9 +36,15 @@ namespace amalgam::gpu::detail {
 namespace {
 
 constexpr int kNeighborBlock = 128;
-//! Blocks per multiprocessor the packed force pass is compiled for: 9 keeps it at 56
-//! registers (56 % occupancy; the shared queues allow 13 blocks).
+//! Blocks per multiprocessor the packed force pass is compiled for: on sm_80 and sm_90 (2048
+//! threads per SM), 9 keeps it at 56 registers (56 % occupancy; the shared queues allow 13
+//! blocks). Other architectures (fewer threads per SM, e.g. nvcc's default sm_75) leave the
+//! count to the compiler.
+#if defined(__CUDA_ARCH__) && (__CUDA_ARCH__ == 800 || __CUDA_ARCH__ >= 900)
 constexpr int kPackedMinBlocks = 9;
+#else
+constexpr int kPackedMinBlocks = 1;
+#endif
 
 // ---------------------------------------------------------------- per-particle bodies
 
@@ -157,7 +163,7 @@ __device__ __forceinline__ void forceBodyQueued(const FluidParams& P, const Cell
     }
     FluidAccum acc;
     forEachNeighborQueued(
-        g, [&](std::uint32_t k) { return src.position(k); }, xi, i, P.support2, &queue[0][lane],
+        g, [&](std::uint32_t k) { return src.position(k); }, xi, i, P.support2, &queue[0][lane], out.queue_drain,
         [&](std::uint32_t j, const Vec3& xij, real r2) {
             Vec3 xj;
             const FluidPoint J = src.point(j, xj);

@@ -43,6 +43,7 @@ struct ForceOut {
     real *ax, *ay, *az, *drho;
     int dim;
     bool continuity;
+    std::uint32_t queue_drain; //!< the queued modes' drain (StepperOptions::queue_drain)
 };
 
 //! Interleaved copies of what the packed force pass (LoopMode::CellTasksPacked) reads of a

@@ -86,12 +86,12 @@ __global__ void __launch_bounds__(kSolidBlock)
 __global__ void __launch_bounds__(kSolidBlock)
     solidForceTasksQueued(const __grid_constant__ SolidStageParams P, const __grid_constant__ FluidParams F,
                           const SolidStageView A, const CellGridView g, const TaskList T, bool continuity,
-                          const double* dt_dev, double dt) {
+                          const double* dt_dev, double dt, std::uint32_t drain) {
     __shared__ std::uint32_t queue[kSolidBlock / 32][kQueue][32];
     std::uint32_t(*mine)[32] = queue[threadIdx.x >> 5];
     const real d = static_cast<real>(stepDt(dt_dev, dt));
     forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) {
-        const QueuedNeighbors loop{g, SoaPositions{A.V.x, A.V.y, A.V.z}, F.support2, &mine[0][lane]};
+        const QueuedNeighbors loop{g, SoaPositions{A.V.x, A.V.y, A.V.z}, F.support2, &mine[0][lane], drain};
         solidForceBodyWith(P, F, A, loop, continuity, d, i);
     });
 }
@@ -126,13 +126,13 @@ void launchSolidCorrection(const SolidStageParams& P, const FluidParams& F, cons
 
 void launchSolidForces(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A, const CellGridView& g,
                        std::uint32_t n, bool continuity, const double* dt_dev, double dt, LoopMode mode,
-                       const TaskList& T, cudaStream_t s) {
+                       std::uint32_t drain, const TaskList& T, cudaStream_t s) {
     if (n == 0) return;
     if (mode == LoopMode::PerParticle) {
         solidForcePerParticle<<<gridFor(n, kSolidBlock), kSolidBlock, 0, s>>>(P, F, A, g, n, continuity, dt_dev, dt);
     } else if (mode == LoopMode::CellTasksQueued) {
         static const unsigned int blocks = persistentBlocks(solidForceTasksQueued, kSolidBlock);
-        solidForceTasksQueued<<<blocks, kSolidBlock, 0, s>>>(P, F, A, g, T, continuity, dt_dev, dt);
+        solidForceTasksQueued<<<blocks, kSolidBlock, 0, s>>>(P, F, A, g, T, continuity, dt_dev, dt, drain);
     } else {
         static const unsigned int blocks = persistentBlocks(solidForceTasks, kSolidBlock);
         solidForceTasks<<<blocks, kSolidBlock, 0, s>>>(P, F, A, g, T, continuity, dt_dev, dt);

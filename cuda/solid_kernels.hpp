@@ -29,7 +29,7 @@ struct SolidKernels {
     //! dt from *dt_dev when given, else `dt` (0: an evaluation, no wall friction).
     void (*forces)(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A, const CellGridView& g,
                    std::uint32_t n, bool continuity, const double* dt_dev, double dt, LoopMode mode,
-                   const TaskList& tasks, cudaStream_t s);
+                   std::uint32_t queue_drain, const TaskList& tasks, cudaStream_t s);
     //! Stage 3 over slots [0, n), after the final kick.
     void (*correct)(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A, std::uint32_t n,
                     const double* dt_dev, double dt, cudaStream_t s);

@@ -240,9 +240,10 @@ inline double stepDevice(gpu::CudaFluidStepper& g, const Config& cfg, const Flui
 
 //! `steps` device steps from `start` with eager launches and with graph replay, each with the
 //! chunked reorder of small scenes (fused_gather_max = kChunkedReorderMax) and with one gather
-//! per field (0), in that order, then eagerly with kind tasks (kind_tasks on) and eagerly with
-//! the queued solid force pass (queued_solid on): six downloads that must agree bitwise (the
-//! same per-particle sums in the same order, the same data moved).
+//! per field (0), in that order, then eagerly with kind tasks (kind_tasks on), with the queued
+//! solid force pass (queued_solid on), and with that and the full drain of the queued loops
+//! (queue_drain = kQueueDrainMax): seven downloads that must agree bitwise (the same
+//! per-particle sums in the same order, the same data moved).
 inline std::vector<Particles> stepLaunchVariants(const Config& cfg, const FluidParams& fp, const Particles& start,
                                                  int steps) {
     std::vector<gpu::StepperOptions> opts;
@@ -257,6 +258,9 @@ inline std::vector<Particles> stepLaunchVariants(const Config& cfg, const FluidP
     opts.back().kind_tasks = true;
     opts.emplace_back();
     opts.back().queued_solid = true;
+    opts.emplace_back();
+    opts.back().queued_solid = true;
+    opts.back().queue_drain = gpu::kQueueDrainMax;
     std::vector<Particles> res;
     for (const gpu::StepperOptions& opt : opts) {
         auto g = startedStepper(cfg, fp, start, opt);
@@ -271,6 +275,7 @@ inline std::vector<Particles> stepLaunchVariants(const Config& cfg, const FluidP
 inline std::string launchVariantName(std::size_t k) {
     if (k == 4) return "eager, one gather per field, kind tasks";
     if (k == 5) return "eager, one gather per field, queued solid force pass";
+    if (k == 6) return "eager, one gather per field, queued solid force pass, full drain of the queues";
     return std::string(k >= 2 ? "graph" : "eager") + (k % 2 == 0 ? ", chunked reorder" : ", one gather per field");
 }
 

@@ -113,6 +113,11 @@ enum class LoopMode : int {
                          //!< (+48 B per particle in single, +80 in double; fluid-only decks)
 };
 
+//! Bounds and default of StepperOptions::queue_drain. A warp-efficiency model of the queued
+//! force pass on the SPHERIC particles (scripts/gpu/warp_model.py) gives 56 % of the lanes busy
+//! in the pair body with 8, against 40 % when every queue is drained.
+constexpr std::uint32_t kQueueDrainMin = 4, kQueueDrainMax = 32, kQueueDrainDefault = 8;
+
 //! The chunked reorder's intended bound (StepperOptions::fused_gather_max): 2^19 particles.
 constexpr std::size_t kChunkedReorderMax = std::size_t(1) << 19;
 
@@ -145,6 +150,11 @@ struct StepperOptions {
     //! body under the cut-off test. The same pairs in the same order (tested bitwise). false
     //! (default until it has run on a GPU): the plain cell-task loop.
     bool queued_solid{false};
+    //! The queued loops (the fluid force pass's queued and packed modes, queued_solid): when a
+    //! lane's queue of neighbours is nearly full, every lane evaluates up to this many of its
+    //! queued pairs (kQueueDrainMin..kQueueDrainMax; the largest drains every queue, the
+    //! scheme before the ring). The same pairs in the same order at any value.
+    std::uint32_t queue_drain{kQueueDrainDefault};
     //! Record cudaEvents around every stage (StageTimes). Off in graph mode.
     bool time_stages{false};
     //! Margin of the cell grid beyond the domain [m] (Simulation's: 2 support + skin with
