@@ -37,19 +37,18 @@ __device__ __forceinline__ void forEachTask(const TaskList& T, F&& f) {
 
 // ---------------------------------------------------------------- queued neighbour loop
 
-constexpr int kQueue = 32;     //!< queued pairs per lane (a ring; a power of two)
+constexpr int kQueue = 32;     //!< queued pairs per lane
 constexpr int kScanUnroll = 4; //!< candidates tested between two votes
-static_assert((kQueue & (kQueue - 1)) == 0, "the ring needs a power-of-two size");
 static_assert(kQueueDrainMin >= static_cast<std::uint32_t>(kScanUnroll) && kQueueDrainMax == kQueue,
               "a drain must make room for a group, and the largest drains a whole queue");
 
 //! forEachNeighborAt for the lanes of a converged group (a cell task; direct views only: the
 //! neighbour index is the sorted entry): every lane tests every candidate of its cell rows
-//! (the same candidates, order, cut-off and self test) and queues the hits in a ring of
-//! kQueue entries in shared memory (`mine`: the lane's column of a [kQueue][32] array). When
-//! a lane's ring might not hold the next group's hits, every lane evaluates up to `drain`
-//! (kQueueDrainMin..kQueue, StepperOptions::queue_drain) of its queued pairs, oldest first;
-//! the rest at the end. So f(j, x_ij, r^2) sees the pairs of
+//! (the same candidates, order, cut-off and self test) and queues the hits, up to kQueue, in
+//! shared memory (`mine`: the lane's column of a [kQueue][32] array). When a lane's queue
+//! might not hold the next group's hits, every lane evaluates up to `drain`
+//! (kQueueDrainMin..kQueue, StepperOptions::queue_drain) of its queued pairs, oldest first,
+//! and keeps the rest for later; the rest at the end. So f(j, x_ij, r^2) sees the pairs of
 //! forEachNeighborAt, in its order, with the same x_ij and r^2, while the expensive pair body
 //! runs with most lanes busy instead of the 15 % that pass the cut-off per candidate.
 //! `pos(k)` is candidate k's position.
@@ -57,32 +56,40 @@ template <class Pos, class F>
 __device__ __forceinline__ void forEachNeighborQueued(const CellGridView& g, const Pos& pos, const Vec3& xi,
                                                       std::uint32_t self, real support2, std::uint32_t* mine,
                                                       std::uint32_t drain_limit, F&& f) {
-    // head: the next entry to evaluate, tail: one past the last queued (both counting up)
-    std::uint32_t head = 0, tail = 0;
+    // the lane's queue: entries mine[0], mine[32], ... in the order they were queued; tail is
+    // one past the last
+    std::uint32_t* tail = mine;
+    // evaluate the oldest min(limit, queued) pairs, then move the rest to the front (cheaper
+    // than a ring, whose index arithmetic every candidate's write would pay)
     auto drain = [&](std::uint32_t limit) {
-        for (std::uint32_t e = 0; e < limit && head != tail; ++e, ++head) {
-            const std::uint32_t j = mine[32 * (head % kQueue)];
+        const std::uint32_t queued = static_cast<std::uint32_t>(tail - mine) / 32;
+        const std::uint32_t take = queued < limit ? queued : limit;
+        for (std::uint32_t e = 0; e < take; ++e) {
+            const std::uint32_t j = mine[32 * e];
             const Vec3 xj = pos(j);
             const Vec3 xij{xi.x - xj.x, xi.y - xj.y, xi.z - xj.z}; // forEachNeighborAt's expressions
             f(j, xij, norm2(xij));
         }
+        for (std::uint32_t e = take; e < queued; ++e) mine[32 * (e - take)] = mine[32 * e];
+        tail -= 32 * take;
     };
     auto test = [&](std::uint32_t k) {
         const Vec3 xk = pos(k);
         const Vec3 xij{xi.x - xk.x, xi.y - xk.y, xi.z - xk.z};
         // written unconditionally, kept only by a hit: at most kQueue - 1 entries are queued
-        // here (see the votes below), so the slot is free
-        mine[32 * (tail % kQueue)] = k;
-        tail += norm2(xij) < support2 && k != self ? 1u : 0u;
+        // here (see the votes below), so the slot is in the queue
+        *tail = k;
+        tail += norm2(xij) < support2 && k != self ? 32 : 0;
     };
-    auto full = [&]() { return tail - head > static_cast<std::uint32_t>(kQueue - kScanUnroll); };
+    std::uint32_t* const high = mine + 32 * (kQueue - kScanUnroll); // a vote drains past it
+    auto full = [&]() { return tail > high; };
     const CellBlock b = neighborCells(g, xi.x, xi.y, xi.z);
     for (int kz = b.z0; kz <= b.z1; ++kz)
         for (int ky = b.y0; ky <= b.y1; ++ky) {
             const std::uint32_t begin = g.cell_start[g.cellIndex(b.x0, ky, kz)];
             const std::uint32_t end = g.cell_end[g.cellIndex(b.x1, ky, kz)];
             // kScanUnroll candidates between two votes; after every vote at most kQueue -
-            // kScanUnroll entries are queued, so the ring has room for the next group's hits
+            // kScanUnroll entries are queued, so the queue has room for the next group's hits
             std::uint32_t k = begin;
             for (; k + kScanUnroll <= end; k += kScanUnroll) {
 #pragma unroll
@@ -104,7 +111,7 @@ struct SoaPositions {
 };
 
 //! A neighbour loop for the HD stage bodies that take one (solidForceBodyWith): the queued
-//! loop over the lane's ring. Callable from host-device code; it runs on the device only.
+//! loop over the lane's queue. Callable from host-device code; it runs on the device only.
 struct QueuedNeighbors {
     CellGridView g;
     SoaPositions pos;

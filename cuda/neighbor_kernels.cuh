@@ -7,8 +7,8 @@
 //!  - CellTasks: a persistent grid of warps walks a task list; a task is <= 32 slots of one
 //!    cell, so a warp's lanes scan identical cell rows (no divergence between cells).
 //!  - CellTasksQueued (forces only): as CellTasks, and the lanes first queue the neighbours
-//!    that pass the cut-off in a ring in shared memory; when a lane's ring is nearly full, the
-//!    group evaluates a few queued pairs of every lane (fluidPairOf), so the expensive pair
+//!    that pass the cut-off in shared memory; when a lane's queue is nearly full, the group
+//!    evaluates a few queued pairs of every lane (fluidPairOf), so the expensive pair
 //!    body runs with most lanes active instead of the 15% that pass the cut-off per candidate.
 //!    The candidates, the cut-off test and the order of the pairs per particle are those of
 //!    forEachNeighborAt, so the sums are the same.

@@ -5,13 +5,13 @@ particle positions, without a GPU.
 It replays what the warps of cuda/neighbor_kernels.cuh do: cells of the kernel support,
 particles sorted by (cell, id), tasks of at most 32 slots of one cell (all slots, or with
 --kind-tasks only the fluid slots), the lanes of a task test the candidates of their cell's
-rows in order (kScanUnroll per vote) and queue the hits (r^2 < support^2, j != i) in a ring of
-kQueue entries; when a lane's ring could not hold the next group, every lane evaluates up to
+rows in order (kScanUnroll per vote) and queue the hits (r^2 < support^2, j != i), up to
+kQueue; when a lane's queue could not hold the next group, every lane evaluates up to
 kDrain of its queued pairs. Prints, per (kQueue, kDrain):
   - scan lane efficiency: fluid lanes per candidate step / 32;
   - pair lane efficiency: pairs / (32 x pair-body iterations of the warps);
   - the iterations, which with the pair body's instruction count give its cost.
-A full drain (kDrain = kQueue) is the scheme before the ring.
+A full drain (kDrain = kQueue) is the scheme before the partial drains.
 
 Usage: warp_model.py OUTPUT.h5 --dx DX --h-factor H [--cells 300] [--kind-tasks]
                      [--schemes 32:32,32:8,64:8]

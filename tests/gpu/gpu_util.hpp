@@ -58,7 +58,7 @@ inline Variant parseVariant(const std::string& name) {
     // "-qsolid": a solid deck's fused force pass over the queued neighbour loop
     if (name.find("-qsolid") != std::string::npos) v.opt.queued_solid = true;
     // "-drainN": the queued loops' drain (StepperOptions::queue_drain), e.g. -drain32 for the
-    // full drain of the scheme before the ring
+    // full drain of the scheme before the partial drains
     const std::size_t d = name.find("-drain");
     if (d != std::string::npos) v.opt.queue_drain = static_cast<std::uint32_t>(std::stoul(name.substr(d + 6)));
     return v;

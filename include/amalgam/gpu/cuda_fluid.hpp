@@ -153,7 +153,7 @@ struct StepperOptions {
     //! The queued loops (the fluid force pass's queued and packed modes, queued_solid): when a
     //! lane's queue of neighbours is nearly full, every lane evaluates up to this many of its
     //! queued pairs (kQueueDrainMin..kQueueDrainMax; the largest drains every queue, the
-    //! scheme before the ring). The same pairs in the same order at any value.
+    //! scheme before the partial drains). The same pairs in the same order at any value.
     std::uint32_t queue_drain{kQueueDrainDefault};
     //! Record cudaEvents around every stage (StageTimes). Off in graph mode.
     bool time_stages{false};
