@@ -7,14 +7,18 @@ particles sorted by (cell, id), tasks of at most 32 slots of one cell (all slots
 --kind-tasks only the fluid slots), the lanes of a task test the candidates of their cell's
 rows in order (kScanUnroll per vote) and queue the hits (r^2 < support^2, j != i), up to
 kQueue; when a lane's queue could not hold the next group, every lane evaluates up to
-kDrain of its queued pairs. Prints, per (kQueue, kDrain):
+kDrain of its queued pairs. Prints the plain cell-task pass (gpu.loop tasks, and the solid force pass without
+queued_solid: the pair body runs for a candidate when any lane of the task hits it) and, per
+(kQueue, kDrain):
   - scan lane efficiency: fluid lanes per candidate step / 32;
   - pair lane efficiency: pairs / (32 x pair-body iterations of the warps);
   - the iterations, which with the pair body's instruction count give its cost.
 A full drain (kDrain = kQueue) is the scheme before the partial drains.
 
 Usage: warp_model.py OUTPUT.h5 --dx DX --h-factor H [--cells 300] [--kind-tasks]
-                     [--schemes 32:32,32:8,64:8]
+                     [--schemes 32:32,32:8,64:8] [--lanes fluid|nonwall]
+--lanes: the particles the pass sums for (fluid: the fluid force pass; nonwall: a solid deck's
+fused force pass, every kind but walls); the other slots' lanes return at once.
 OUTPUT.h5: an amalgam output with fields x, kind, id (e.g. the SPHERIC deck of the GPU
 benchmark written at t = 0: see notes/measurements.md, session 6).
 """
@@ -31,6 +35,7 @@ ap.add_argument("--cells", type=int, default=300, help="cells with fluid sampled
 ap.add_argument("--kind-tasks", action="store_true")
 ap.add_argument("--unroll", type=int, default=4)
 ap.add_argument("--schemes", default="32:32,32:8,64:8", help="kQueue:kDrain pairs")
+ap.add_argument("--lanes", choices=("fluid", "nonwall"), default="fluid")
 a = ap.parse_args()
 
 f = h5py.File(a.h5, "r")
@@ -46,7 +51,8 @@ order = np.lexsort((pid, key))
 X, kind, key = X[order], kind[order], key[order]
 cells = np.arange(n.prod())
 starts, ends = np.searchsorted(key, cells, "left"), np.searchsorted(key, cells, "right")
-fluid_cells = np.unique(key[kind == 0])
+active = (kind == 0) if a.lanes == "fluid" else (kind != 1)
+fluid_cells = np.unique(key[active])
 sample = np.random.default_rng(1).choice(fluid_cells, size=min(a.cells, len(fluid_cells)), replace=False)
 
 
@@ -54,7 +60,7 @@ def tasks_of(cell):
     """(hit matrix lanes x candidates, row lengths, fluid lanes) of each task of a cell."""
     slots = np.arange(starts[cell], ends[cell])
     if a.kind_tasks:
-        slots = slots[kind[slots] == 0]
+        slots = slots[active[slots]]
     cz, cy, cx = cell // (n[0] * n[1]), (cell // n[0]) % n[1], cell % n[0]
     rows = []
     for kz in range(max(cz - 1, 0), min(cz + 1, n[2] - 1) + 1):
@@ -65,7 +71,7 @@ def tasks_of(cell):
     out = []
     for t0 in range(0, len(slots), 32):
         lanes = slots[t0:t0 + 32]
-        fl = lanes[kind[lanes] == 0]  # wall lanes of a mixed task return at once
+        fl = lanes[active[lanes]]  # the other lanes of a mixed task return at once
         if len(fl) == 0:
             continue
         d = X[fl][:, None, :] - X[cand][None, :, :]
@@ -76,10 +82,14 @@ def tasks_of(cell):
 
 tasks = [t for cell in sample for t in tasks_of(cell)]
 steps = sum(h.shape[1] for h, _, _ in tasks)
-active = sum(h.shape[1] * nf for h, _, nf in tasks)
-print("particles %d (fluid %d), support %.4g, %d cells sampled of %d with fluid, %d tasks, kind tasks %s"
-      % (len(X), (kind == 0).sum(), support, len(sample), len(fluid_cells), len(tasks), a.kind_tasks))
-print("scan lane efficiency %.3f (%d candidate steps)" % (active / (32.0 * steps), steps))
+busy = sum(h.shape[1] * nf for h, _, nf in tasks)
+print("particles %d (summing %d), support %.4g, %d cells sampled of %d with such particles, %d tasks, kind tasks %s"
+      % (len(X), active.sum(), support, len(sample), len(fluid_cells), len(tasks), a.kind_tasks))
+print("scan lane efficiency %.3f (%d candidate steps)" % (busy / (32.0 * steps), steps))
+union = sum(int(h.any(0).sum()) for h, _, _ in tasks)
+hits = sum(int(h.sum()) for h, _, _ in tasks)
+print("plain cell tasks: the pair body runs for %.3f of the candidate steps, pair lane efficiency %.3f"
+      % (union / float(steps), hits / (32.0 * union)))
 for scheme in a.schemes.split(","):
     Q, D = (int(v) for v in scheme.split(":"))
     pairs = iters = 0
