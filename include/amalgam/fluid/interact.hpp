@@ -47,7 +47,7 @@ struct FluidParams {
     int n_materials{1};
     TaitEos eos[kMaxMaterials];
     real mu[kMaxMaterials]{}; //!< dynamic viscosity [Pa s]
-    bool viscous{false};      //!< some material has mu > 0 (setViscosity keeps it true)
+    bool viscous{false};      //!< some material has mu > 0 (setViscosity keeps it current)
 };
 
 //! Sets the materials' viscosities and FluidParams::viscous.
