@@ -97,8 +97,9 @@ __device__ __forceinline__ void forceBody(const FluidParams& P, const FluidView&
         return;
     }
     FluidAccum acc;
+    const FluidPoint I = fluidPoint(P, V, i); // once per particle, as the CPU loop
     forEachNeighbor(g, V.x, V.y, V.z, i, P.support2,
-                    [&](std::uint32_t j, const Vec3& xij, real r2) { fluidPair(P, V, i, j, xij, r2, acc); });
+                    [&](std::uint32_t j, const Vec3& xij, real r2) { fluidPair(P, V, I, j, xij, r2, acc); });
     forceStore(P, i, acc, out);
 }
 

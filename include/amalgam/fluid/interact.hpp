@@ -79,13 +79,16 @@ struct FluidPoint {
     real hgrad{0};   //!< rho^2 / (gamma (p + B)) = rho / c^2 of its material's Tait EOS
 };
 
-//! The quotients of FluidPoint from rho, p, m and the material's EOS (two divisions).
+//! The quotients of FluidPoint from rho, p, m and the material's EOS: one division, and a
+//! second for hgrad where the density diffusion (its only reader) is on; else hgrad = 0.
 AMALGAM_HD_INLINE void fluidPointQuotients(const FluidParams& P, FluidPoint& a) {
-    const TaitEos& e = P.eos[a.material];
     a.inv_rho = real(1) / a.rho;
     a.pr2 = a.p * (a.inv_rho * a.inv_rho);
     a.vol = a.m * a.inv_rho;
-    a.hgrad = a.rho * a.rho / (e.gamma * (a.p + e.B));
+    if (P.delta > 0) {
+        const TaitEos& e = P.eos[a.material];
+        a.hgrad = a.rho * a.rho / (e.gamma * (a.p + e.B));
+    }
 }
 
 AMALGAM_HD_INLINE FluidPoint fluidPoint(const FluidParams& P, const FluidView& V, std::uint32_t j) {
@@ -160,12 +163,6 @@ AMALGAM_HD_INLINE void fluidPairOf(const FluidParams& P, const FluidPoint& I, co
 AMALGAM_HD_INLINE void fluidPair(const FluidParams& P, const FluidView& V, const FluidPoint& I, std::uint32_t j,
                                  const Vec3& xij, real r2, FluidAccum& acc) {
     fluidPairOf(P, I, fluidPoint(P, V, j), xij, r2, acc);
-}
-
-//! Contribution of neighbour j to fluid particle i's acceleration and density rate.
-AMALGAM_HD_INLINE void fluidPair(const FluidParams& P, const FluidView& V, std::uint32_t i,
-                                 std::uint32_t j, const Vec3& xij, real r2, FluidAccum& acc) {
-    fluidPair(P, V, fluidPoint(P, V, i), j, xij, r2, acc);
 }
 
 //! Summation density contribution of j to i (add the self term m_i W(0) separately).
