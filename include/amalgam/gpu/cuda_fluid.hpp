@@ -110,7 +110,7 @@ enum class LoopMode : int {
     CellTasks = 1,       //!< persistent warps over tasks of <= 32 slots of one cell
     CellTasksQueued = 2, //!< CellTasks, and forces evaluate pairs from a per-lane queue
     CellTasksPacked = 3, //!< CellTasksQueued, the queued pairs read from interleaved copies
-                         //!< (+48 B per particle in single, +80 in double; fluid-only decks)
+                         //!< (+48 B per particle in single, +96 in double; fluid-only decks)
 };
 
 //! Bounds and default of StepperOptions::queue_drain. A warp-efficiency model of the queued
@@ -141,9 +141,8 @@ struct StepperOptions {
     //! The cell-task modes: the wall pass walks tasks of each cell's wall slots, the density and
     //! force passes (a solid deck's fused force pass) tasks of its other slots. One split, built
     //! at each rebuild, about 13 B a particle; instead of tasks of all slots, where the skipped
-    //! kind's lanes idle. The same
-    //! per-particle sums in the same order, so the same bits (tested). false (default until it
-    //! has run on a GPU): all-slot tasks.
+    //! kind's lanes idle. The same per-particle sums in the same order, so the same bits
+    //! (tested). false (default until it has run on a GPU): all-slot tasks.
     bool kind_tasks{false};
     //! The cell-task modes on a solid deck: the fused force pass queues each lane's neighbours
     //! and evaluates them with most lanes busy (the fluid's queued loop), instead of the pair
