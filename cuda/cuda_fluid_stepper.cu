@@ -587,6 +587,9 @@ struct CudaFluidStepper::Impl {
             throw std::invalid_argument("StepperOptions::queue_drain = " + std::to_string(opt.queue_drain) +
                                         ": expected " + std::to_string(kQueueDrainMin) + " to " +
                                         std::to_string(kQueueDrainMax));
+        if (opt.solid_split != 1 && opt.solid_split != 2 && opt.solid_split != 4 && opt.solid_split != kSolidSplitMax)
+            throw std::invalid_argument("StepperOptions::solid_split = " + std::to_string(opt.solid_split) +
+                                        ": expected 1 (off), 2, 4 or " + std::to_string(kSolidSplitMax));
         nk = opt.fast_math ? neighborKernelsFast() : neighborKernelsPrecise();
         if (opt.use_graph) opt.time_stages = false;
         continuity = cfg.sph.density == DensityMethod::Continuity;
@@ -1093,10 +1096,12 @@ struct CudaFluidStepper::Impl {
             for (real* f : {rf[fAX], rf[fAY], rf[fAZ], rf[fDRHO], lam})
                 AMALGAM_CUDA_CHECK(cudaMemsetAsync(f, 0, n * sizeof(real), stream));
         }
-        const LoopMode mode = opt.queued_solid && solidLoop() == LoopMode::CellTasks ? LoopMode::CellTasksQueued
-                                                                                     : solidLoop();
-        sk.forces(sp, fp, solidView(), grid, n32(), continuity, dt_dev, dt, mode, opt.queue_drain, otherTaskList(),
-                  stream);
+        // solid_split > 1 runs in the CellTasks mode and overrides queued_solid
+        const LoopMode mode = opt.queued_solid && opt.solid_split == 1 && solidLoop() == LoopMode::CellTasks
+                                  ? LoopMode::CellTasksQueued
+                                  : solidLoop();
+        sk.forces(sp, fp, solidView(), grid, n32(), continuity, dt_dev, dt, mode, opt.queue_drain, opt.solid_split,
+                  otherTaskList(), stream);
     }
     void solidCorrect(const double* dt_dev, double dt) {
         requireSolids("computeSolidCorrect");

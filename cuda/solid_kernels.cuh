@@ -6,7 +6,8 @@
 //! to particles is the GPU's. The neighbour passes run one thread per sorted slot
 //! (LoopMode::PerParticle) or over cell tasks (CellTasks); the fused force pass also over the
 //! queued neighbour loop (CellTasksQueued: the stepper passes it with
-//! StepperOptions::queued_solid, else CellTasks). The direct device view makes the neighbour
+//! StepperOptions::queued_solid, else CellTasks) or with each task's loops split over several
+//! warps (CellTasks with StepperOptions::solid_split > 1). The direct device view makes the neighbour
 //! arguments of the bodies the particle arrays themselves (xs = V.x: slot k is sorted entry k).
 //! Included once per variant translation unit, which defines AMALGAM_SOLID_KERNELS_FACTORY and
 //! AMALGAM_SOLID_KERNELS_NAME.
@@ -96,7 +97,69 @@ __global__ void __launch_bounds__(kSolidBlock)
     });
 }
 
+// The fused force pass with each task's neighbour loops split over Parts warps of a block
+// (StepperOptions::solid_split): warp w runs part w of every slot's loop (the candidates w,
+// w + Parts, ... of each row: forEachNeighborStrided, so a warp's lanes still read the same
+// candidate), writes its accumulators to shared memory, and the first warp adds the parts in
+// order and finishes. Parts times the warps in flight for the same tasks, each walking 1 /
+// Parts of the candidates: small scenes, whose few tasks leave most of the GPU waiting on
+// memory, get Parts times the parallelism. The sums are added in another order than the CPU's
+// (compared with the tolerance of the GPU tests, not bitwise).
+template <int Parts>
+__global__ void __launch_bounds__(32 * Parts)
+    solidForceTasksSplit(const __grid_constant__ SolidStageParams P, const __grid_constant__ FluidParams F,
+                         const SolidStageView A, const CellGridView g, const TaskList T, bool continuity,
+                         const double* dt_dev, double dt) {
+    constexpr int kReals = 19; // forEachAccumReal's count
+    __shared__ real part_sum[Parts][kReals][32];
+    const real d = static_cast<real>(stepDt(dt_dev, dt));
+    const std::uint32_t lane = threadIdx.x & 31u;
+    const std::uint32_t part = threadIdx.x >> 5;
+    const std::uint32_t count = *T.count;
+    for (std::uint32_t t = (T.first ? *T.first : 0u) + blockIdx.x; t < count; t += gridDim.x) {
+        const uint2 task = T.tasks[t];
+        const std::uint32_t e = task.x + lane;
+        const bool valid = e < task.y;
+        const std::uint32_t i = valid ? (T.slots ? T.slots[e] : e) : 0u;
+        const bool sums = valid && hasOwnDensity(A.V.kind[i]);
+        if (sums) {
+            SolidForceAccum acc = solidForcePartialSum(
+                F, P, A.V, A.S.s, A.S.R, A.S.B,
+                StridedNeighbors{g, A.V.x, A.V.y, A.V.z, F.support2, part, static_cast<std::uint32_t>(Parts)}, i);
+            int r = 0;
+            forEachAccumReal(acc, [&](real& v) { part_sum[part][r++][lane] = v; });
+        }
+        __syncthreads();
+        if (part == 0 && valid) {
+            if (!sums) {
+                solidForceNone(A, i);
+            } else {
+                SolidForceAccum acc;
+                int r = 0;
+                forEachAccumReal(acc, [&](real& v) {
+                    real sum = part_sum[0][r][lane];
+#pragma unroll
+                    for (int q = 1; q < Parts; ++q) sum += part_sum[q][r][lane];
+                    v = sum;
+                    ++r;
+                });
+                solidForceCorrectGradient(A.V, A.S.B, i, acc);
+                solidForceFinish(P, F, A, acc, continuity, d, i);
+            }
+        }
+        __syncthreads(); // part_sum is the next task's
+    }
+}
+
 // ---------------------------------------------------------------- launchers
+
+template <int Parts>
+void launchSolidForcesSplit(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
+                            const CellGridView& g, bool continuity, const double* dt_dev, double dt,
+                            const TaskList& T, cudaStream_t s) {
+    static const unsigned int blocks = persistentBlocks(solidForceTasksSplit<Parts>, 32 * Parts);
+    solidForceTasksSplit<Parts><<<blocks, 32 * Parts, 0, s>>>(P, F, A, g, T, continuity, dt_dev, dt);
+}
 
 void launchSolidPredict(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A, std::uint32_t n,
                         const real* rho_half, const double* dt_dev, double dt, cudaStream_t s) {
@@ -126,9 +189,13 @@ void launchSolidCorrection(const SolidStageParams& P, const FluidParams& F, cons
 
 void launchSolidForces(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A, const CellGridView& g,
                        std::uint32_t n, bool continuity, const double* dt_dev, double dt, LoopMode mode,
-                       std::uint32_t drain, const TaskList& T, cudaStream_t s) {
+                       std::uint32_t drain, std::uint32_t split, const TaskList& T, cudaStream_t s) {
     if (n == 0) return;
-    if (mode == LoopMode::PerParticle) {
+    if (mode == LoopMode::CellTasks && split > 1) {
+        if (split == 2) launchSolidForcesSplit<2>(P, F, A, g, continuity, dt_dev, dt, T, s);
+        else if (split == 4) launchSolidForcesSplit<4>(P, F, A, g, continuity, dt_dev, dt, T, s);
+        else launchSolidForcesSplit<8>(P, F, A, g, continuity, dt_dev, dt, T, s);
+    } else if (mode == LoopMode::PerParticle) {
         solidForcePerParticle<<<gridFor(n, kSolidBlock), kSolidBlock, 0, s>>>(P, F, A, g, n, continuity, dt_dev, dt);
     } else if (mode == LoopMode::CellTasksQueued) {
         static const unsigned int blocks = persistentBlocks(solidForceTasksQueued, kSolidBlock);

@@ -26,10 +26,12 @@ struct SolidKernels {
     void (*correction)(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
                        const CellGridView& g, std::uint32_t n, LoopMode mode, const TaskList& tasks, cudaStream_t s);
     //! Stage 2b (neighbour pass): a, drho of every particle; ds and the multiplier of solids.
-    //! dt from *dt_dev when given, else `dt` (0: an evaluation, no wall friction).
+    //! dt from *dt_dev when given, else `dt` (0: an evaluation, no wall friction). `split` > 1
+    //! (CellTasks only): each task's neighbour loops split over that many warps
+    //! (StepperOptions::solid_split).
     void (*forces)(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A, const CellGridView& g,
                    std::uint32_t n, bool continuity, const double* dt_dev, double dt, LoopMode mode,
-                   std::uint32_t queue_drain, const TaskList& tasks, cudaStream_t s);
+                   std::uint32_t queue_drain, std::uint32_t split, const TaskList& tasks, cudaStream_t s);
     //! Stage 3 over slots [0, n), after the final kick.
     void (*correct)(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A, std::uint32_t n,
                     const double* dt_dev, double dt, cudaStream_t s);

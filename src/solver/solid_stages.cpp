@@ -78,13 +78,13 @@ SolidView solidView(Particles& p) {
                      p.eps_p.data(), p.yielded.data()};
 }
 
-namespace {
-
 FluidView fluidView(const Particles& p) {
     return FluidView{p.x.data(),  p.y.data(),   p.z.data(), p.vx.data(),       p.vy.data(),
                      p.vz.data(), p.rho.data(), p.p.data(), p.m.data(),        p.kind.data(),
                      p.material.data(), p.wvx.data(), p.wvy.data(), p.wvz.data()};
 }
+
+namespace {
 
 void requireAllocated(const Particles& p) {
     if (!p.solid_enabled || p.sxx.size() < p.size() || p.eps_p.size() < p.n_owned)

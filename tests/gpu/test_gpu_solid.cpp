@@ -233,14 +233,19 @@ TEST_CASE("GPU solid stages (predict, walls, correction, forces, correct) match 
         const bool continuity = k.cfg.sph.density == DensityMethod::Continuity;
         const bool walls = std::count(start.kind.begin(), start.kind.end(), kBoundary) > 0; // the plate has none
         for (LoopMode mode : {LoopMode::PerParticle, LoopMode::CellTasks}) {
+            // split: the cell tasks' force pass split over 2, 4, 8 warps (StepperOptions::solid_split)
+            for (std::uint32_t split : {1u, 2u, 4u, 8u})
             for (bool fast : {false, true}) {
                 if (fast && (AMALGAM_DOUBLE_PRECISION || mode != LoopMode::CellTasks)) continue;
-                const std::string ctx = k.name + " " + solidModeName(mode, fast);
+                if (split > 1 && (mode != LoopMode::CellTasks || fast)) continue;
+                const std::string ctx =
+                    k.name + " " + solidModeName(mode, fast) + (split > 1 ? " split " + std::to_string(split) : "");
                 const double tol = stageTol(fast);
                 INFO(ctx);
                 StepperOptions opt;
                 opt.loop = mode;
                 opt.fast_math = fast;
+                opt.solid_split = split;
                 CudaFluidStepper g(k.cfg, F, opt);
                 g.upload(start);
                 // the drift on the device; the CPU stages then start from the drifted state
@@ -318,16 +323,19 @@ TEST_CASE("GPU solid stages (predict, walls, correction, forces, correct) match 
 
 TEST_CASE("A GPU step, 10 and 100 GPU steps of solid decks match the CPU", "[solid][gpu]") {
     for (const SolidCase& k : solidCases()) {
+        // split: the force pass split over 4 warps (StepperOptions::solid_split), not bitwise
+        for (std::uint32_t split : {1u, 4u})
         for (bool fast : {false, true}) {
-            if (fast && AMALGAM_DOUBLE_PRECISION) continue;
+            if (fast && (AMALGAM_DOUBLE_PRECISION || split > 1)) continue;
             auto sim = makeSim(k);
             StepperOptions opt;
             opt.fast_math = fast;
+            opt.solid_split = split;
             auto gs = startedStepper(k.cfg, sim->fluidParams(), sim->particles(), opt);
             CudaFluidStepper& g = *gs;
             double dt = sim->state().dt;
             double dt_rel = 0;
-            const std::string base = k.name + (fast ? " fast" : "");
+            const std::string base = k.name + (fast ? " fast" : "") + (split > 1 ? " split 4" : "");
             const int steps = 100;
             for (int s = 1; s <= steps; ++s) {
                 const double dt_cpu = sim->state().dt;
@@ -374,6 +382,27 @@ TEST_CASE("Solid decks: loop modes agree and the CUDA graph replays the eager st
         checkDiff(ctx, diffCorrection(out[m], out[0]), kTol);
         std::printf("GPUCMP %-44s bitwise equal: a %s ds %s\n", ctx.c_str(), sameBits(out[0].ax, out[m].ax) ? "yes" : "no",
                     sameBits(out[0].dsxy, out[m].dsxy) ? "yes" : "no");
+    }
+    // the split force pass: the tolerance against the plain one, bitwise between its eager
+    // launches and graph replay (the parts are added in a fixed order)
+    {
+        std::vector<Particles> split;
+        for (bool graph : {false, true}) {
+            StepperOptions opt;
+            opt.solid_split = 4;
+            opt.use_graph = graph;
+            auto g = startedStepper(cfg, sim->fluidParams(), start, opt);
+            stepDevice(*g, cfg, sim->fluidParams(), 10);
+            Particles gp;
+            g->download(gp);
+            split.push_back(gp);
+        }
+        CHECK(split[0].id == split[1].id);
+        CHECK(sameBits(split[0].x, split[1].x));
+        CHECK(sameBits(split[0].sxy, split[1].sxy));
+        StepperOptions bad;
+        bad.solid_split = 3;
+        CHECK_THROWS_AS(CudaFluidStepper(cfg, sim->fluidParams(), bad), std::invalid_argument);
     }
     // graph replay and eager launches, the chunked reorder and one gather per field: bitwise
     const std::vector<Particles> res = stepLaunchVariants(cfg, sim->fluidParams(), start, 10);

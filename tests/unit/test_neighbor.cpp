@@ -91,3 +91,35 @@ TEST_CASE("cell-list order does not depend on the input order", "[core][neighbor
     CHECK(a.id == b.id);
     CHECK(a.x == b.x);
 }
+
+TEST_CASE("strided parts of the neighbour loop visit its pairs, each once", "[core][neighbor]") {
+    for (int dim : {2, 3}) {
+        const Vec3 lo{-0.3, 0.1, -0.2}, hi{0.7, 0.9, 0.4};
+        Particles p = randomParticles(dim == 2 ? 2000 : 3000, dim, lo, hi, 17u + dim);
+        const real support = dim == 2 ? 0.041 : 0.083;
+        CellList cl;
+        cl.setGeometry(dim, lo, hi, support, support);
+        cl.build(p);
+        const CellGridView g = cl.view();
+        const std::uint32_t n = static_cast<std::uint32_t>(p.n_owned);
+        std::vector<std::pair<std::uint32_t, std::uint32_t>> whole;
+        for (std::uint32_t i = 0; i < n; ++i)
+            forEachNeighbor(g, p.x.data(), p.y.data(), p.z.data(), i, support * support,
+                            [&](std::uint32_t j, const Vec3&, real) { whole.emplace_back(i, j); });
+        REQUIRE(whole.size() > 10 * n);
+        for (std::uint32_t parts : {1u, 2u, 3u, 8u}) {
+            std::vector<std::pair<std::uint32_t, std::uint32_t>> split;
+            for (std::uint32_t i = 0; i < n; ++i)
+                for (std::uint32_t part = 0; part < parts; ++part)
+                    forEachNeighborStrided(g, p.x.data(), p.y.data(), p.z.data(), p.x[i], p.y[i], p.z[i], i,
+                                           support * support, part, parts,
+                                           [&](std::uint32_t j, const Vec3&, real) { split.emplace_back(i, j); });
+            if (parts == 1) CHECK(split == whole); // one part is the loop, in its order
+            std::sort(split.begin(), split.end());
+            std::vector<std::pair<std::uint32_t, std::uint32_t>> sorted = whole;
+            std::sort(sorted.begin(), sorted.end());
+            INFO("dim " << dim << ", " << parts << " parts");
+            CHECK(split == sorted);
+        }
+    }
+}

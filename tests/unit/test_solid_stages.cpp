@@ -5,6 +5,8 @@
 #include <amalgam/neighbor/cell_list.hpp>
 #include <amalgam/solver/solid_stages.hpp>
 
+#include "precision.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -335,4 +337,74 @@ TEST_CASE("solid stages: pure shear past yield follows the elastic-perfectly-pla
     const double ep_exact = std::sqrt(2.0 / 3.0) * std::sqrt(edot.ddot_self()) * (T - t_y);
     CHECK(B.p.eps_p[i] == Approx(ep_exact).epsilon(3 * dt / (T - t_y)));
     CHECK(B.p.yielded[i] == 1);
+}
+
+TEST_CASE("solid stages: the force sums split over strided parts add up to the whole loop", "[solid][stages]") {
+    // what the GPU's split force pass (StepperOptions::solid_split) adds: the parts' partial
+    // sums, then the kernel correction of the velocity gradient, against the whole loop
+    for (int dim : {2, 3}) {
+        Block b(dim, dim == 3 ? 8 : 16, "preset: dry_sand_30", 0.3);
+        std::mt19937 rng(7u + dim);
+        std::uniform_real_distribution<double> u(-1, 1);
+        for (std::size_t k = 0; k < b.p.n_owned; ++k) {
+            b.p.vx[k] = 0.1 * u(rng);
+            b.p.vy[k] = 0.1 * u(rng);
+            b.p.vz[k] = dim == 3 ? 0.1 * u(rng) : 0.0;
+            b.p.x[k] += 0.1 * b.dx * u(rng); // off the lattice: unequal candidate rows
+            b.p.y[k] += 0.1 * b.dx * u(rng);
+            if (dim == 3) b.p.z[k] += 0.1 * b.dx * u(rng);
+            b.p.rho[k] = 1000 * (1 + 0.01 * u(rng));
+            b.setS(k, SymTensor3{300 * u(rng), 100 * u(rng), dim == 3 ? 50 * u(rng) : 0.0, 200 * u(rng),
+                                 dim == 3 ? 80 * u(rng) : 0.0, 100 * u(rng)});
+        }
+        b.cells.index(b.p);
+        b.stages.predict(b.p, b.F, nullptr, 0); // pressure and artificial stress of the state
+        b.forces();                             // B of the correction pass
+        const CellGridView g = b.cells.indexView();
+        const real *xs = b.cells.sortedX(), *ys = b.cells.sortedY(), *zs = b.cells.sortedZ();
+        const FluidView V = fluidView(b.p);
+        const SolidView S = solidView(b.p);
+        const SolidStageParams& P = b.stages.params();
+        const DirectNeighbors whole{g, xs, ys, zs, b.F.support2};
+        std::vector<std::vector<double>> ref(b.p.n_owned);
+        std::vector<double> scale(19, 0.0);
+        for (std::uint32_t i = 0; i < b.p.n_owned; ++i) {
+            SolidForceAccum acc = solidForceSumWith(b.F, P, V, S.s, S.R, S.B, whole, i);
+            forEachAccumReal(acc, [&](real& v) { ref[i].push_back(v); });
+            REQUIRE(ref[i].size() == 19);
+            for (int r = 0; r < 19; ++r) scale[r] = std::max(scale[r], std::abs(ref[i][r]));
+        }
+        // every number of the accumulator is visited: the force, the gradient and drho move
+        CHECK(scale[0] > 0);
+        CHECK(scale[3] > 0);
+        CHECK(scale[4] > 0);
+        for (std::uint32_t parts : {1u, 2u, 3u, 4u, 8u}) {
+            double worst = 0;
+            std::size_t pairs = 0, pairs_whole = 0;
+            for (std::uint32_t i = 0; i < b.p.n_owned; ++i) {
+                SolidForceAccum sum;
+                for (std::uint32_t part = 0; part < parts; ++part) {
+                    SolidForceAccum acc = solidForcePartialSum(
+                        b.F, P, V, S.s, S.R, S.B, StridedNeighbors{g, xs, ys, zs, b.F.support2, part, parts}, i);
+                    std::vector<real> v;
+                    forEachAccumReal(acc, [&](real& x) { v.push_back(x); });
+                    int r = 0;
+                    forEachAccumReal(sum, [&](real& x) { x += v[r++]; });
+                    StridedNeighbors{g, xs, ys, zs, b.F.support2, part, parts}(
+                        i, Vec3{V.x[i], V.y[i], V.z[i]}, [&](std::uint32_t, const Vec3&, real) { ++pairs; });
+                }
+                whole(i, Vec3{V.x[i], V.y[i], V.z[i]}, [&](std::uint32_t, const Vec3&, real) { ++pairs_whole; });
+                solidForceCorrectGradient(V, S.B, i, sum);
+                int r = 0;
+                forEachAccumReal(sum, [&](real& x) {
+                    if (scale[r] > 0) worst = std::max(worst, std::abs(x - ref[i][r]) / scale[r]);
+                    ++r;
+                });
+            }
+            INFO("dim " << dim << ", " << parts << " parts: worst difference " << worst << " of the largest value");
+            CHECK(pairs == pairs_whole); // the parts visit the whole loop's pairs, each once
+            if (parts == 1) CHECK(worst == 0.0); // one part is the whole loop, in its order
+            CHECK(worst <= test::tol(1e-13, 2e-6));
+        }
+    }
 }

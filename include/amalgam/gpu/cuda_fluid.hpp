@@ -117,6 +117,8 @@ enum class LoopMode : int {
 //! force pass on the SPHERIC particles (scripts/gpu/warp_model.py) gives 56 % of the lanes busy
 //! in the pair body with 8, against 40 % when every queue is drained.
 constexpr std::uint32_t kQueueDrainMin = 4, kQueueDrainMax = 32, kQueueDrainDefault = 8;
+//! StepperOptions::solid_split: 1 (off), 2, 4 or this.
+constexpr std::uint32_t kSolidSplitMax = 8;
 
 //! The chunked reorder's intended bound (StepperOptions::fused_gather_max): 2^19 particles.
 constexpr std::size_t kChunkedReorderMax = std::size_t(1) << 19;
@@ -149,6 +151,13 @@ struct StepperOptions {
     //! body under the cut-off test. The same pairs in the same order (tested bitwise). false
     //! (default until it has run on a GPU): the plain cell-task loop.
     bool queued_solid{false};
+    //! The cell-task modes on a solid deck: the fused force pass splits each task's neighbour
+    //! loops over this many warps of a block (1: off; 2, 4 or 8; kSolidSplitMax), each taking
+    //! every split-th candidate of a row, and adds the parts in order. For small scenes, whose
+    //! few tasks leave most of the GPU idle. The sums are added in another order than the
+    //! CPU's (tested against the CPU at the GPU tolerance, not bitwise). Overrides
+    //! queued_solid. 1 (default until it has run on a GPU): off.
+    std::uint32_t solid_split{1};
     //! The queued loops (the fluid force pass's queued and packed modes, queued_solid): when a
     //! lane's queue of neighbours is nearly full, every lane evaluates up to this many of its
     //! queued pairs (kQueueDrainMin..kQueueDrainMax; the largest drains every queue, the

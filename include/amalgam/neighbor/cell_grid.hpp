@@ -93,14 +93,15 @@ AMALGAM_HD_INLINE bool anyNeighborCellFlagged(const CellGridView& g, const std::
     return false;
 }
 
-//! Calls f(j, xij, r2) for every particle slot j != `self` with |xi - x_j|^2 < support2,
-//! where xi = (xi, yi, zi). Neighbour cells are visited in a fixed order (z, y, x from low to
-//! high) and, within a cell, in sorted order. `x, y, z` are the sorted position arrays (the
-//! particle arrays for a direct view, the sorted copies for an indexed view).
+//! The part `part` of 0..parts-1 of forEachNeighborAt's loop: in every row of cells it visits
+//! the candidates begin + part, begin + part + parts, ... (cut-off and self test as there). The
+//! parts together visit forEachNeighborAt's pairs, each once; parts = 1 is that loop. A GPU
+//! mapping gives the parts of one particle to neighbouring lanes (they read neighbouring
+//! candidates) and adds their sums.
 template <class F>
-AMALGAM_HD_INLINE void forEachNeighborAt(const CellGridView& g, const real* x, const real* y, const real* z,
-                                         real xi, real yi, real zi, std::uint32_t self, real support2,
-                                         F&& f) {
+AMALGAM_HD_INLINE void forEachNeighborStrided(const CellGridView& g, const real* x, const real* y, const real* z,
+                                              real xi, real yi, real zi, std::uint32_t self, real support2,
+                                              std::uint32_t part, std::uint32_t parts, F&& f) {
     const CellBlock b = neighborCells(g, xi, yi, zi);
     const std::uint32_t* slot = g.slot;
     for (int kz = b.z0; kz <= b.z1; ++kz)
@@ -108,7 +109,7 @@ AMALGAM_HD_INLINE void forEachNeighborAt(const CellGridView& g, const real* x, c
             // cells x0..x1 of one row are contiguous in sorted order
             const std::uint32_t begin = g.cell_start[g.cellIndex(b.x0, ky, kz)];
             const std::uint32_t end = g.cell_end[g.cellIndex(b.x1, ky, kz)];
-            for (std::uint32_t k = begin; k < end; ++k) {
+            for (std::uint32_t k = begin + part; k < end; k += parts) {
                 const Vec3 xij{xi - x[k], yi - y[k], zi - z[k]};
                 const real r2 = norm2(xij);
                 if (r2 < support2) {
@@ -117,6 +118,17 @@ AMALGAM_HD_INLINE void forEachNeighborAt(const CellGridView& g, const real* x, c
                 }
             }
         }
+}
+
+//! Calls f(j, xij, r2) for every particle slot j != `self` with |xi - x_j|^2 < support2,
+//! where xi = (xi, yi, zi). Neighbour cells are visited in a fixed order (z, y, x from low to
+//! high) and, within a cell, in sorted order. `x, y, z` are the sorted position arrays (the
+//! particle arrays for a direct view, the sorted copies for an indexed view).
+template <class F>
+AMALGAM_HD_INLINE void forEachNeighborAt(const CellGridView& g, const real* x, const real* y, const real* z,
+                                         real xi, real yi, real zi, std::uint32_t self, real support2,
+                                         F&& f) {
+    forEachNeighborStrided(g, x, y, z, xi, yi, zi, self, support2, 0u, 1u, f);
 }
 
 //! Direct views only: the neighbours of slot i, whose position is read from x, y, z.

@@ -98,6 +98,8 @@ struct SolidView {
 };
 //! Host: the view of a particle store with solid_enabled (its fields allocated).
 SolidView solidView(Particles& p);
+//! Host: the fluid fields of a particle store as the stage bodies read them.
+FluidView fluidView(const Particles& p);
 
 // ------------------------------------------------------------------ per particle (HD)
 
@@ -212,6 +214,17 @@ struct SolidForceAccum {
     Vec3 wall_shear; //!< solids: the walls' deviatoric stress terms (the base traction they carry)
 };
 
+//! op(v) for each of the accumulator's 19 numbers, in a fixed order (a GPU mapping that splits
+//! one particle's neighbours over several lanes adds their accumulators with it).
+template <class Op>
+AMALGAM_HD_INLINE void forEachAccumReal(SolidForceAccum& acc, Op&& op) {
+    op(acc.f.a.x), op(acc.f.a.y), op(acc.f.a.z), op(acc.f.drho);
+    for (int a = 0; a < 3; ++a)
+        for (int b = 0; b < 3; ++b) op(acc.L(a, b));
+    op(acc.wall_push.x), op(acc.wall_push.y), op(acc.wall_push.z);
+    op(acc.wall_shear.x), op(acc.wall_shear.y), op(acc.wall_shear.z);
+}
+
 //! Coulomb friction of a solid particle against the walls (deck solid.wall_friction_angle; not
 //! in the paper: a boundary condition for rough floors). `push` is the walls' normal push
 //! (acceleration), `shear` the part of the acceleration that the deviatoric wall stress terms
@@ -313,12 +326,27 @@ struct DirectNeighbors {
     }
 };
 
-//! The whole neighbour loop of stage 2b for one particle, over `loop`; returns the accumulators.
+//! The part `part` of 0..parts-1 of DirectNeighbors' loop (forEachNeighborStrided): a GPU
+//! mapping gives the parts of one particle to neighbouring lanes and adds their sums
+//! (solidForcePartialSum, then solidForceCorrectGradient on the total).
+struct StridedNeighbors {
+    CellGridView g;
+    const real *xs, *ys, *zs;
+    real support2;
+    std::uint32_t part, parts;
+    template <class F>
+    AMALGAM_HD_INLINE void operator()(std::uint32_t self, const Vec3& xi, F&& f) const {
+        forEachNeighborStrided(g, xs, ys, zs, xi.x, xi.y, xi.z, self, support2, part, parts, f);
+    }
+};
+
+//! The neighbour loop of stage 2b for one particle over `loop`, before the velocity gradient's
+//! kernel correction (solidForceCorrectGradient): sums over parts of the neighbours add up.
 template <class Loop>
-AMALGAM_HD_INLINE SolidForceAccum solidForceSumWith(const FluidParams& F, const SolidStageParams& S,
-                                                    const FluidView& V, const solid::SymField& s,
-                                                    const solid::SymField& R, const solid::SymField& B,
-                                                    const Loop& loop, std::uint32_t i) {
+AMALGAM_HD_INLINE SolidForceAccum solidForcePartialSum(const FluidParams& F, const SolidStageParams& S,
+                                                       const FluidView& V, const solid::SymField& s,
+                                                       const solid::SymField& R, const solid::SymField& B,
+                                                       const Loop& loop, std::uint32_t i) {
     SolidForceAccum acc;
     const bool solid_i = solid::isSolidKind(V.kind[i]);
     const SymTensor3 bi = solid_i ? B.get(i) : solid::symIdentity();
@@ -327,7 +355,23 @@ AMALGAM_HD_INLINE SolidForceAccum solidForceSumWith(const FluidParams& F, const 
     loop(i, Vec3{V.x[i], V.y[i], V.z[i]}, [&](std::uint32_t j, const Vec3& xij, real r2) {
         solidForcePair(F, S, V, s, R, B, i, I, solid_i, bi, friction_i, j, xij, r2, acc);
     });
-    if (solid_i) acc.L = solid::matMul(acc.L, solid::toMat3(bi));
+    return acc;
+}
+
+//! A solid's velocity gradient sum times its correction matrix B_i (L_i = sum (.) B_i).
+AMALGAM_HD_INLINE void solidForceCorrectGradient(const FluidView& V, const solid::SymField& B, std::uint32_t i,
+                                                 SolidForceAccum& acc) {
+    if (solid::isSolidKind(V.kind[i])) acc.L = solid::matMul(acc.L, solid::toMat3(B.get(i)));
+}
+
+//! The whole neighbour loop of stage 2b for one particle, over `loop`; returns the accumulators.
+template <class Loop>
+AMALGAM_HD_INLINE SolidForceAccum solidForceSumWith(const FluidParams& F, const SolidStageParams& S,
+                                                    const FluidView& V, const solid::SymField& s,
+                                                    const solid::SymField& R, const solid::SymField& B,
+                                                    const Loop& loop, std::uint32_t i) {
+    SolidForceAccum acc = solidForcePartialSum(F, S, V, s, R, B, loop, i);
+    solidForceCorrectGradient(V, B, i, acc);
     return acc;
 }
 
@@ -417,22 +461,19 @@ AMALGAM_HD_INLINE bool solidCorrectionBody(const SolidStageParams& P, const Flui
     return singular;
 }
 
-//! Stage 2b, particle i of any kind: a (with gravity; 0 for walls and fixed solids), drho
-//! (fluids when `continuity`; solids always), and for solids ds and the multiplier.
-//! `dt` is the step's (0 for an evaluation without a step): the wall friction of a solid needs
-//! it and the half-kick velocity A.vh* (null outside a step: no friction). The neighbours come
-//! from `loop` (DirectNeighbors, or a GPU loop of the same pairs in the same order).
-template <class Loop>
-AMALGAM_HD_INLINE void solidForceBodyWith(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
-                                          const Loop& loop, bool continuity, real dt, std::uint32_t i) {
+//! Stage 2b's outputs of a particle without a density of its own (a wall): zeros.
+AMALGAM_HD_INLINE void solidForceNone(const SolidStageView& A, std::uint32_t i) {
+    A.W.lam[i] = 0;
+    A.ax[i] = A.ay[i] = A.az[i] = 0;
+    A.drho[i] = 0;
+}
+
+//! Stage 2b's outputs of particle i (hasOwnDensity) from its accumulators `acc`
+//! (solidForceSumWith's): a, drho, and for solids ds and the multiplier.
+AMALGAM_HD_INLINE void solidForceFinish(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
+                                        const SolidForceAccum& acc, bool continuity, real dt, std::uint32_t i) {
     const std::int32_t k = A.V.kind[i];
     A.W.lam[i] = 0;
-    if (!hasOwnDensity(k)) {
-        A.ax[i] = A.ay[i] = A.az[i] = 0;
-        A.drho[i] = 0;
-        return;
-    }
-    const SolidForceAccum acc = solidForceSumWith(F, P, A.V, A.S.s, A.S.R, A.S.B, loop, i);
     if (movesKind(k)) {
         Vec3 a{acc.f.a.x + F.g.x, acc.f.a.y + F.g.y, P.dim == 3 ? acc.f.a.z + F.g.z : real(0)};
         const real mu = solid::isSolidKind(k) ? P.wall_mu[A.V.material[i]] : real(0);
@@ -455,6 +496,18 @@ AMALGAM_HD_INLINE void solidForceBodyWith(const SolidStageParams& P, const Fluid
         A.S.ds.set(i, ds);
         A.W.lam[i] = lam;
     }
+}
+
+//! Stage 2b, particle i of any kind: a (with gravity; 0 for walls and fixed solids), drho
+//! (fluids when `continuity`; solids always), and for solids ds and the multiplier.
+//! `dt` is the step's (0 for an evaluation without a step): the wall friction of a solid needs
+//! it and the half-kick velocity A.vh* (null outside a step: no friction). The neighbours come
+//! from `loop` (DirectNeighbors, or a GPU loop of the same pairs in the same order).
+template <class Loop>
+AMALGAM_HD_INLINE void solidForceBodyWith(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
+                                          const Loop& loop, bool continuity, real dt, std::uint32_t i) {
+    if (!hasOwnDensity(A.V.kind[i])) return solidForceNone(A, i);
+    solidForceFinish(P, F, A, solidForceSumWith(F, P, A.V, A.S.s, A.S.R, A.S.B, loop, i), continuity, dt, i);
 }
 
 //! Stage 2b over the grid view g and sorted positions xs, ys, zs (forEachNeighborAt).
