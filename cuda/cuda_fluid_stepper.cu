@@ -1085,7 +1085,7 @@ struct CudaFluidStepper::Impl {
         // correction run alone, without the walls since the rebuild, sums every wall)
         SolidStageView A = solidView();
         A.wet = wet_fresh ? wet : nullptr;
-        sk.correction(sp, fp, A, grid, n32(), solidLoop(), taskList(), stream);
+        sk.correction(sp, fp, A, grid, n32(), solidLoop(), opt.solid_split, taskList(), stream);
     }
     void solidForces(const double* dt_dev, double dt) {
         requireSolids("computeSolidForces");

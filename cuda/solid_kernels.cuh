@@ -6,8 +6,8 @@
 //! to particles is the GPU's. The neighbour passes run one thread per sorted slot
 //! (LoopMode::PerParticle) or over cell tasks (CellTasks); the fused force pass also over the
 //! queued neighbour loop (CellTasksQueued: the stepper passes it with
-//! StepperOptions::queued_solid, else CellTasks) or with each task's loops split over several
-//! warps (CellTasks with StepperOptions::solid_split > 1). The direct device view makes the neighbour
+//! StepperOptions::queued_solid, else CellTasks); the correction and force passes also with
+//! each task's loops split over several warps (CellTasks with StepperOptions::solid_split > 1). The direct device view makes the neighbour
 //! arguments of the bodies the particle arrays themselves (xs = V.x: slot k is sorted entry k).
 //! Included once per variant translation unit, which defines AMALGAM_SOLID_KERNELS_FACTORY and
 //! AMALGAM_SOLID_KERNELS_NAME.
@@ -151,7 +151,58 @@ __global__ void __launch_bounds__(32 * Parts)
     }
 }
 
+// The correction pass split as solidForceTasksSplit: warp w sums part w of every slot's
+// kernel moment (solids) or wall stress (walls with a solid in reach), the first warp adds the
+// parts in order and finishes (solidCorrectionFinish).
+template <int Parts>
+__global__ void __launch_bounds__(32 * Parts)
+    solidCorrectionTasksSplit(const __grid_constant__ SolidStageParams P, const __grid_constant__ FluidParams F,
+                              const SolidStageView A, const CellGridView g, const TaskList T) {
+    constexpr int kReals = 7; // forEachCorrectionReal's count
+    __shared__ real part_sum[Parts][kReals][32];
+    const std::uint32_t lane = threadIdx.x & 31u;
+    const std::uint32_t part = threadIdx.x >> 5;
+    const std::uint32_t count = *T.count;
+    for (std::uint32_t t = (T.first ? *T.first : 0u) + blockIdx.x; t < count; t += gridDim.x) {
+        const uint2 task = T.tasks[t];
+        const std::uint32_t e = task.x + lane;
+        const bool valid = e < task.y;
+        const std::uint32_t i = valid ? (T.slots ? T.slots[e] : e) : 0u;
+        const CorrectionSum what = valid ? solidCorrectionWhat(P, A, g, i) : CorrectionSum::None;
+        if (what != CorrectionSum::None) {
+            SolidCorrectionAccum acc = solidCorrectionPartialSum(
+                F, A, what,
+                StridedNeighbors{g, A.V.x, A.V.y, A.V.z, F.support2, part, static_cast<std::uint32_t>(Parts)}, i);
+            int r = 0;
+            forEachCorrectionReal(acc, [&](real& v) { part_sum[part][r++][lane] = v; });
+        }
+        __syncthreads();
+        if (part == 0 && valid) {
+            SolidCorrectionAccum acc;
+            if (what != CorrectionSum::None) {
+                int r = 0;
+                forEachCorrectionReal(acc, [&](real& v) {
+                    real sum = part_sum[0][r][lane];
+#pragma unroll
+                    for (int q = 1; q < Parts; ++q) sum += part_sum[q][r][lane];
+                    v = sum;
+                    ++r;
+                });
+            }
+            (void)solidCorrectionFinish(P, A, what, acc, i);
+        }
+        __syncthreads(); // part_sum is the next task's
+    }
+}
+
 // ---------------------------------------------------------------- launchers
+
+template <int Parts>
+void launchSolidCorrectionSplit(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
+                                const CellGridView& g, const TaskList& T, cudaStream_t s) {
+    static const unsigned int blocks = persistentBlocks(solidCorrectionTasksSplit<Parts>, 32 * Parts);
+    solidCorrectionTasksSplit<Parts><<<blocks, 32 * Parts, 0, s>>>(P, F, A, g, T);
+}
 
 template <int Parts>
 void launchSolidForcesSplit(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
@@ -176,9 +227,14 @@ void launchSolidCorrect(const SolidStageParams& P, const FluidParams& F, const S
 }
 
 void launchSolidCorrection(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
-                           const CellGridView& g, std::uint32_t n, LoopMode mode, const TaskList& T, cudaStream_t s) {
+                           const CellGridView& g, std::uint32_t n, LoopMode mode, std::uint32_t split,
+                           const TaskList& T, cudaStream_t s) {
     if (n == 0) return;
-    if (mode == LoopMode::PerParticle) {
+    if (mode == LoopMode::CellTasks && split > 1) {
+        if (split == 2) launchSolidCorrectionSplit<2>(P, F, A, g, T, s);
+        else if (split == 4) launchSolidCorrectionSplit<4>(P, F, A, g, T, s);
+        else launchSolidCorrectionSplit<8>(P, F, A, g, T, s);
+    } else if (mode == LoopMode::PerParticle) {
         solidCorrectionPerParticle<<<gridFor(n, kSolidBlock), kSolidBlock, 0, s>>>(P, F, A, g, n);
     } else {
         static const unsigned int blocks = persistentBlocks(solidCorrectionTasks, kSolidBlock);

@@ -22,9 +22,10 @@ struct SolidKernels {
     //! real(dt / 2), 0 for an evaluation. rho_half null: the density itself.
     void (*predict)(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A, std::uint32_t n,
                     const real* rho_half, const double* dt_dev, double dt, cudaStream_t s);
-    //! Stage 2a (neighbour pass): B of solids, s of walls.
+    //! Stage 2a (neighbour pass): B of solids, s of walls. `split` as for forces.
     void (*correction)(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
-                       const CellGridView& g, std::uint32_t n, LoopMode mode, const TaskList& tasks, cudaStream_t s);
+                       const CellGridView& g, std::uint32_t n, LoopMode mode, std::uint32_t split,
+                       const TaskList& tasks, cudaStream_t s);
     //! Stage 2b (neighbour pass): a, drho of every particle; ds and the multiplier of solids.
     //! dt from *dt_dev when given, else `dt` (0: an evaluation, no wall friction). `split` > 1
     //! (CellTasks only): each task's neighbour loops split over that many warps

@@ -406,5 +406,30 @@ TEST_CASE("solid stages: the force sums split over strided parts add up to the w
             if (parts == 1) CHECK(worst == 0.0); // one part is the whole loop, in its order
             CHECK(worst <= test::tol(1e-13, 2e-6));
         }
+        // the correction pass's kernel moments, split the same way
+        SolidStageView A{V, S, SolidScratchView{}, b.p.p.data(), nullptr, nullptr, nullptr, nullptr};
+        for (std::uint32_t parts : {2u, 4u, 8u}) {
+            double worst = 0, largest = 0;
+            for (std::uint32_t i = 0; i < b.p.n_owned; ++i) {
+                const CorrectionSum what = solidCorrectionWhat(P, A, g, i);
+                REQUIRE(what == CorrectionSum::Moment);
+                const SolidCorrectionAccum ref_m = solidCorrectionPartialSum(b.F, A, what, whole, i);
+                SolidCorrectionAccum sum;
+                for (std::uint32_t part = 0; part < parts; ++part) {
+                    SolidCorrectionAccum acc = solidCorrectionPartialSum(
+                        b.F, A, what, StridedNeighbors{g, xs, ys, zs, b.F.support2, part, parts}, i);
+                    std::vector<real> v;
+                    forEachCorrectionReal(acc, [&](real& x) { v.push_back(x); });
+                    int r = 0;
+                    forEachCorrectionReal(sum, [&](real& x) { x += v[r++]; });
+                }
+                const double d = solid::symNorm(solid::symSub(sum.m, ref_m.m));
+                worst = std::max(worst, d);
+                largest = std::max(largest, static_cast<double>(solid::symNorm(ref_m.m)));
+            }
+            INFO("dim " << dim << ", " << parts << " parts: kernel moments differ by " << worst << " of " << largest);
+            CHECK(largest > 0.5); // M is about the identity inside
+            CHECK(worst <= test::tol(1e-13, 2e-6) * largest);
+        }
     }
 }

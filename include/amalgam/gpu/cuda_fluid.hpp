@@ -151,8 +151,8 @@ struct StepperOptions {
     //! body under the cut-off test. The same pairs in the same order (tested bitwise). false
     //! (default until it has run on a GPU): the plain cell-task loop.
     bool queued_solid{false};
-    //! The cell-task modes on a solid deck: the fused force pass splits each task's neighbour
-    //! loops over this many warps of a block (1: off; 2, 4 or 8; kSolidSplitMax), each taking
+    //! The cell-task modes on a solid deck: the correction and fused force passes split each
+    //! task's neighbour loops over this many warps of a block (1: off; 2, 4 or 8; kSolidSplitMax), each taking
     //! every split-th candidate of a row, and adds the parts in order. For small scenes, whose
     //! few tasks leave most of the GPU idle. The sums are added in another order than the
     //! CPU's (tested against the CPU at the GPU tolerance, not bitwise). Overrides

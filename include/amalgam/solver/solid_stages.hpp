@@ -146,37 +146,95 @@ AMALGAM_HD_INLINE real solidCorrectParticle(const solid::SolidParams& prm, const
     return solid::plasticStrainIncrementFlow(lambda_dot, dt) + r.dep;
 }
 
+//! forEachNeighborAt over a cell grid view as a neighbour-loop functor: loop(i, x_i, f) calls
+//! f(j, x_ij, r^2) for every neighbour j of particle i. The stage bodies that take a loop
+//! (solidForceBodyWith) get this on the CPU; a GPU kernel may pass a loop of its own that
+//! visits the same pairs in the same order (cuda/loop_mappings.cuh: QueuedNeighbors).
+struct DirectNeighbors {
+    CellGridView g;
+    const real *xs, *ys, *zs;
+    real support2;
+    template <class F>
+    AMALGAM_HD_INLINE void operator()(std::uint32_t self, const Vec3& xi, F&& f) const {
+        forEachNeighborAt(g, xs, ys, zs, xi.x, xi.y, xi.z, self, support2, f);
+    }
+};
+
+//! The part `part` of 0..parts-1 of DirectNeighbors' loop (forEachNeighborStrided): a GPU
+//! mapping gives the parts of one particle to neighbouring lanes and adds their sums
+//! (solidForcePartialSum, then solidForceCorrectGradient on the total).
+struct StridedNeighbors {
+    CellGridView g;
+    const real *xs, *ys, *zs;
+    real support2;
+    std::uint32_t part, parts;
+    template <class F>
+    AMALGAM_HD_INLINE void operator()(std::uint32_t self, const Vec3& xi, F&& f) const {
+        forEachNeighborStrided(g, xs, ys, zs, xi.x, xi.y, xi.z, self, support2, part, parts, f);
+    }
+};
+
 //! Kernel moment M_i = sum_j V_j (x_j - x_i) (x) gradW_ij (symmetric, as gradW is along
-//! x_ij) over the solid and wall neighbours of particle i: L = A M for v = A x.
+//! x_ij) over the solid and wall neighbours of particle i (from `loop`): L = A M for v = A x.
+template <class Loop>
+AMALGAM_HD_INLINE SymTensor3 kernelMomentSumWith(const FluidParams& F, const FluidView& V, const Loop& loop,
+                                                 std::uint32_t i) {
+    SymTensor3 M;
+    loop(i, Vec3{V.x[i], V.y[i], V.z[i]}, [&](std::uint32_t j, const Vec3& xij, real r2) {
+        const std::int32_t kj = V.kind[j];
+        if (!(solid::isSolidKind(kj) || kj == kBoundary)) return;
+        const real r = std::sqrt(r2);
+        // V_j (x_j - x_i) (x) gradW = -V_j W'(r)/r x_ij (x) x_ij
+        const real c = r > 0 ? -V.m[j] / V.rho[j] * F.kernel.dWdr(r) / r : real(0);
+        M = solid::symAxpy(M, c, solid::symOuter(xij, xij));
+    });
+    return M;
+}
+
 AMALGAM_HD_INLINE SymTensor3 kernelMomentSum(const FluidParams& F, const FluidView& V, const CellGridView& g,
                                              const real* xs, const real* ys, const real* zs, std::uint32_t i) {
-    SymTensor3 M;
-    forEachNeighborAt(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, F.support2,
-                      [&](std::uint32_t j, const Vec3& xij, real r2) {
-                          const std::int32_t kj = V.kind[j];
-                          if (!(solid::isSolidKind(kj) || kj == kBoundary)) return;
-                          const real r = std::sqrt(r2);
-                          // V_j (x_j - x_i) (x) gradW = -V_j W'(r)/r x_ij (x) x_ij
-                          const real c = r > 0 ? -V.m[j] / V.rho[j] * F.kernel.dWdr(r) / r : real(0);
-                          M = solid::symAxpy(M, c, solid::symOuter(xij, xij));
-                      });
-    return M;
+    return kernelMomentSumWith(F, V, DirectNeighbors{g, xs, ys, zs, F.support2}, i);
+}
+
+//! The neighbour sums of stage 2a for one particle: a solid's kernel moment M (m), or a wall's
+//! kernel-weighted sum of its solid neighbours' s (m) and their weight (w).
+struct SolidCorrectionAccum {
+    SymTensor3 m;
+    real w{0};
+};
+
+//! op(v) for each of the accumulator's 7 numbers, in a fixed order (forEachAccumReal's role
+//! for the correction pass).
+template <class Op>
+AMALGAM_HD_INLINE void forEachCorrectionReal(SolidCorrectionAccum& acc, Op&& op) {
+    op(acc.m.xx), op(acc.m.xy), op(acc.m.xz), op(acc.m.yy), op(acc.m.yz), op(acc.m.zz), op(acc.w);
+}
+
+//! A wall's sums of the Shepard interpolation of its solid neighbours' deviatoric stress.
+template <class Loop>
+AMALGAM_HD_INLINE SolidCorrectionAccum wallStressPartialSum(const FluidParams& F, const FluidView& V,
+                                                            const solid::SymField& s, const Loop& loop,
+                                                            std::uint32_t w) {
+    SolidCorrectionAccum acc;
+    loop(w, Vec3{V.x[w], V.y[w], V.z[w]}, [&](std::uint32_t j, const Vec3&, real r2) {
+        if (!solid::isSolidKind(V.kind[j])) return;
+        const real wj = F.kernel.W(std::sqrt(r2));
+        acc.m = solid::symAxpy(acc.m, wj, s.get(j));
+        acc.w += wj;
+    });
+    return acc;
+}
+
+//! The Shepard wall stress from its sums (0 without solid neighbours).
+AMALGAM_HD_INLINE SymTensor3 wallStressOf(const SolidCorrectionAccum& acc) {
+    return acc.w > 0 ? solid::symScale(real(1) / acc.w, acc.m) : SymTensor3{};
 }
 
 //! Shepard interpolation of the solid neighbours' deviatoric stress at wall particle w.
 AMALGAM_HD_INLINE SymTensor3 wallStressSum(const FluidParams& F, const FluidView& V, const solid::SymField& s,
                                            const CellGridView& g, const real* xs, const real* ys, const real* zs,
                                            std::uint32_t w) {
-    SymTensor3 acc;
-    real sw = 0;
-    forEachNeighborAt(g, xs, ys, zs, V.x[w], V.y[w], V.z[w], w, F.support2,
-                      [&](std::uint32_t j, const Vec3&, real r2) {
-                          if (!solid::isSolidKind(V.kind[j])) return;
-                          const real wj = F.kernel.W(std::sqrt(r2));
-                          acc = solid::symAxpy(acc, wj, s.get(j));
-                          sw += wj;
-                      });
-    return sw > 0 ? solid::symScale(real(1) / sw, acc) : SymTensor3{};
+    return wallStressOf(wallStressPartialSum(F, V, s, DirectNeighbors{g, xs, ys, zs, F.support2}, w));
 }
 
 //! B = M^-1 when det(M) > min_det (2D: the xy block, B_zz = 1), else the identity.
@@ -312,33 +370,7 @@ AMALGAM_HD_INLINE void solidForcePair(const FluidParams& F, const SolidStagePara
     }
 }
 
-//! forEachNeighborAt over a cell grid view as a neighbour-loop functor: loop(i, x_i, f) calls
-//! f(j, x_ij, r^2) for every neighbour j of particle i. The stage bodies that take a loop
-//! (solidForceBodyWith) get this on the CPU; a GPU kernel may pass a loop of its own that
-//! visits the same pairs in the same order (cuda/loop_mappings.cuh: QueuedNeighbors).
-struct DirectNeighbors {
-    CellGridView g;
-    const real *xs, *ys, *zs;
-    real support2;
-    template <class F>
-    AMALGAM_HD_INLINE void operator()(std::uint32_t self, const Vec3& xi, F&& f) const {
-        forEachNeighborAt(g, xs, ys, zs, xi.x, xi.y, xi.z, self, support2, f);
-    }
-};
 
-//! The part `part` of 0..parts-1 of DirectNeighbors' loop (forEachNeighborStrided): a GPU
-//! mapping gives the parts of one particle to neighbouring lanes and adds their sums
-//! (solidForcePartialSum, then solidForceCorrectGradient on the total).
-struct StridedNeighbors {
-    CellGridView g;
-    const real *xs, *ys, *zs;
-    real support2;
-    std::uint32_t part, parts;
-    template <class F>
-    AMALGAM_HD_INLINE void operator()(std::uint32_t self, const Vec3& xi, F&& f) const {
-        forEachNeighborStrided(g, xs, ys, zs, xi.x, xi.y, xi.z, self, support2, part, parts, f);
-    }
-};
 
 //! The neighbour loop of stage 2b for one particle over `loop`, before the velocity gradient's
 //! kernel correction (solidForceCorrectGradient): sums over parts of the neighbours add up.
@@ -439,6 +471,42 @@ AMALGAM_HD_INLINE void solidPredictBody(const SolidStageParams& P, const FluidPa
     }
 }
 
+//! What stage 2a sums for particle i: the kernel moment of a solid whose material has the
+//! correction on, the wall stress of a wall with a solid possibly in reach (a dry wall, with
+//! no cell holding a non-wall around it, keeps s_w = 0 without the loop), nothing else.
+enum class CorrectionSum : int { None = 0, Moment = 1, WallStress = 2 };
+AMALGAM_HD_INLINE CorrectionSum solidCorrectionWhat(const SolidStageParams& P, const SolidStageView& A,
+                                                    const CellGridView& g, std::uint32_t i) {
+    const std::int32_t k = A.V.kind[i];
+    if (solid::isSolidKind(k)) return P.correct[A.V.material[i]] ? CorrectionSum::Moment : CorrectionSum::None;
+    if (k != kBoundary) return CorrectionSum::None;
+    const bool dry = A.wet && !anyNeighborCellFlagged(g, A.wet, A.V.x[i], A.V.y[i], A.V.z[i]);
+    return dry ? CorrectionSum::None : CorrectionSum::WallStress;
+}
+
+//! Stage 2a's neighbour sums of particle i over `loop` (parts of them add up).
+template <class Loop>
+AMALGAM_HD_INLINE SolidCorrectionAccum solidCorrectionPartialSum(const FluidParams& F, const SolidStageView& A,
+                                                                 CorrectionSum what, const Loop& loop,
+                                                                 std::uint32_t i) {
+    SolidCorrectionAccum acc;
+    if (what == CorrectionSum::Moment) acc.m = kernelMomentSumWith(F, A.V, loop, i);
+    else if (what == CorrectionSum::WallStress) acc = wallStressPartialSum(F, A.V, A.S.s, loop, i);
+    return acc;
+}
+
+//! Stage 2a's outputs of particle i from its sums: B (identity where not corrected or M is
+//! near singular: returns true then), a wall's s.
+AMALGAM_HD_INLINE bool solidCorrectionFinish(const SolidStageParams& P, const SolidStageView& A, CorrectionSum what,
+                                             const SolidCorrectionAccum& acc, std::uint32_t i) {
+    SymTensor3 B = solid::symIdentity();
+    bool singular = false;
+    if (what == CorrectionSum::Moment) singular = !correctionMatrix(acc.m, P.dim, P.min_det, B);
+    else if (A.V.kind[i] == kBoundary) A.S.s.set(i, what == CorrectionSum::WallStress ? wallStressOf(acc) : SymTensor3{});
+    A.S.B.set(i, B);
+    return singular;
+}
+
 //! Stage 2a, particle i: B of a solid (identity where its material has the correction off, or
 //! M is near singular: returns true then), the Shepard wall stress of a wall, identity B for
 //! every other kind. Walls write their own s and read only their solid neighbours' s, so the
@@ -446,19 +514,10 @@ AMALGAM_HD_INLINE void solidPredictBody(const SolidStageParams& P, const FluidPa
 AMALGAM_HD_INLINE bool solidCorrectionBody(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
                                            const CellGridView& g, const real* xs, const real* ys, const real* zs,
                                            std::uint32_t i) {
-    SymTensor3 B = solid::symIdentity();
-    bool singular = false;
-    const std::int32_t k = A.V.kind[i];
-    if (solid::isSolidKind(k) && P.correct[A.V.material[i]]) {
-        const SymTensor3 M = kernelMomentSum(F, A.V, g, xs, ys, zs, i);
-        singular = !correctionMatrix(M, P.dim, P.min_det, B);
-    } else if (k == kBoundary) {
-        // a dry wall (no solid can be within its support) keeps s_w = 0 without the loop
-        const bool dry = A.wet && !anyNeighborCellFlagged(g, A.wet, A.V.x[i], A.V.y[i], A.V.z[i]);
-        A.S.s.set(i, dry ? SymTensor3{} : wallStressSum(F, A.V, A.S.s, g, xs, ys, zs, i));
-    }
-    A.S.B.set(i, B);
-    return singular;
+    const CorrectionSum what = solidCorrectionWhat(P, A, g, i);
+    const SolidCorrectionAccum acc =
+        solidCorrectionPartialSum(F, A, what, DirectNeighbors{g, xs, ys, zs, F.support2}, i);
+    return solidCorrectionFinish(P, A, what, acc, i);
 }
 
 //! Stage 2b's outputs of a particle without a density of its own (a wall): zeros.
