@@ -97,22 +97,20 @@ __global__ void __launch_bounds__(kSolidBlock)
     });
 }
 
-// The fused force pass with each task's neighbour loops split over Parts warps of a block
-// (StepperOptions::solid_split): warp w runs part w of every slot's loop (the candidates w,
-// w + Parts, ... of each row: forEachNeighborStrided, so a warp's lanes still read the same
-// candidate), writes its accumulators to shared memory, and the first warp adds the parts in
-// order and finishes. Parts times the warps in flight for the same tasks, each walking 1 /
-// Parts of the candidates: small scenes, whose few tasks leave most of the GPU waiting on
-// memory, get Parts times the parallelism. The sums are added in another order than the CPU's
-// (compared with the tolerance of the GPU tests, not bitwise).
-template <int Parts>
-__global__ void __launch_bounds__(32 * Parts)
-    solidForceTasksSplit(const __grid_constant__ SolidStageParams P, const __grid_constant__ FluidParams F,
-                         const SolidStageView A, const CellGridView g, const TaskList T, bool continuity,
-                         const double* dt_dev, double dt) {
-    constexpr int kReals = 19; // forEachAccumReal's count
-    __shared__ real part_sum[Parts][kReals][32];
-    const real d = static_cast<real>(stepDt(dt_dev, dt));
+// The split passes (StepperOptions::solid_split): each cell task goes to a block of Parts
+// warps; warp w runs part w of every slot's loop (StridedNeighbors: the candidates w, w +
+// Parts, ... of each row, so a warp's lanes still read the same candidate) and writes its
+// accumulator (Reals numbers, visited by `each`) to shared memory; the first warp adds the
+// parts in order and calls finish(i, what, total). Parts times the warps in flight for the
+// same tasks, each walking 1 / Parts of the candidates: small scenes, whose few tasks leave
+// most of the GPU waiting on memory, get Parts times the parallelism. The sums are added in
+// another order than the CPU's (compared with the tolerance of the GPU tests, not bitwise).
+// what(i) says what slot i sums (a falsy value: nothing), partial(i, what, loop) sums it.
+template <int Parts, int Reals, class Accum, class Each, class What, class Partial, class Finish>
+__device__ __forceinline__ void forEachTaskSplit(const TaskList& T, const CellGridView& g, const SoaPositions& pos,
+                                                 real support2, Each&& each, What&& what, Partial&& partial,
+                                                 Finish&& finish) {
+    __shared__ real part_sum[Parts][Reals][32];
     const std::uint32_t lane = threadIdx.x & 31u;
     const std::uint32_t part = threadIdx.x >> 5;
     const std::uint32_t count = *T.count;
@@ -121,78 +119,70 @@ __global__ void __launch_bounds__(32 * Parts)
         const std::uint32_t e = task.x + lane;
         const bool valid = e < task.y;
         const std::uint32_t i = valid ? (T.slots ? T.slots[e] : e) : 0u;
-        const bool sums = valid && hasOwnDensity(A.V.kind[i]);
-        if (sums) {
-            SolidForceAccum acc = solidForcePartialSum(
-                F, P, A.V, A.S.s, A.S.R, A.S.B,
-                StridedNeighbors{g, A.V.x, A.V.y, A.V.z, F.support2, part, static_cast<std::uint32_t>(Parts)}, i);
+        const auto w = valid ? what(i) : decltype(what(i)){};
+        if (static_cast<bool>(w)) {
+            Accum acc = partial(
+                i, w, StridedNeighbors{g, pos.x, pos.y, pos.z, support2, part, static_cast<std::uint32_t>(Parts)});
             int r = 0;
-            forEachAccumReal(acc, [&](real& v) { part_sum[part][r++][lane] = v; });
+            each(acc, [&](real& v) { part_sum[part][r++][lane] = v; });
         }
         __syncthreads();
         if (part == 0 && valid) {
-            if (!sums) {
-                solidForceNone(A, i);
-            } else {
-                SolidForceAccum acc;
+            Accum acc;
+            if (static_cast<bool>(w)) {
                 int r = 0;
-                forEachAccumReal(acc, [&](real& v) {
+                each(acc, [&](real& v) {
                     real sum = part_sum[0][r][lane];
 #pragma unroll
                     for (int q = 1; q < Parts; ++q) sum += part_sum[q][r][lane];
                     v = sum;
                     ++r;
                 });
-                solidForceCorrectGradient(A.V, A.S.B, i, acc);
-                solidForceFinish(P, F, A, acc, continuity, d, i);
             }
+            finish(i, w, acc);
         }
         __syncthreads(); // part_sum is the next task's
     }
 }
 
-// The correction pass split as solidForceTasksSplit: warp w sums part w of every slot's
-// kernel moment (solids) or wall stress (walls with a solid in reach), the first warp adds the
-// parts in order and finishes (solidCorrectionFinish).
+// The fused force pass split (solidForcePartialSum per part; then the gradient's correction
+// and solidForceFinish on the total, or solidForceNone for a slot without its own density).
+template <int Parts>
+__global__ void __launch_bounds__(32 * Parts)
+    solidForceTasksSplit(const __grid_constant__ SolidStageParams P, const __grid_constant__ FluidParams F,
+                         const SolidStageView A, const CellGridView g, const TaskList T, bool continuity,
+                         const double* dt_dev, double dt) {
+    const real d = static_cast<real>(stepDt(dt_dev, dt));
+    forEachTaskSplit<Parts, 19, SolidForceAccum>(
+        T, g, SoaPositions{A.V.x, A.V.y, A.V.z}, F.support2,
+        [](SolidForceAccum& acc, auto&& op) { forEachAccumReal(acc, op); },
+        [&](std::uint32_t i) { return hasOwnDensity(A.V.kind[i]); },
+        [&](std::uint32_t i, bool, const StridedNeighbors& loop) {
+            return solidForcePartialSum(F, P, A.V, A.S.s, A.S.R, A.S.B, loop, i);
+        },
+        [&](std::uint32_t i, bool sums, SolidForceAccum& acc) {
+            if (!sums) return solidForceNone(A, i);
+            solidForceCorrectGradient(A.V, A.S.B, i, acc);
+            solidForceFinish(P, F, A, acc, continuity, d, i);
+        });
+}
+
+// The correction pass split (kernel moments of solids, wall stress of walls with a solid in
+// reach; solidCorrectionFinish on the total).
 template <int Parts>
 __global__ void __launch_bounds__(32 * Parts)
     solidCorrectionTasksSplit(const __grid_constant__ SolidStageParams P, const __grid_constant__ FluidParams F,
                               const SolidStageView A, const CellGridView g, const TaskList T) {
-    constexpr int kReals = 7; // forEachCorrectionReal's count
-    __shared__ real part_sum[Parts][kReals][32];
-    const std::uint32_t lane = threadIdx.x & 31u;
-    const std::uint32_t part = threadIdx.x >> 5;
-    const std::uint32_t count = *T.count;
-    for (std::uint32_t t = (T.first ? *T.first : 0u) + blockIdx.x; t < count; t += gridDim.x) {
-        const uint2 task = T.tasks[t];
-        const std::uint32_t e = task.x + lane;
-        const bool valid = e < task.y;
-        const std::uint32_t i = valid ? (T.slots ? T.slots[e] : e) : 0u;
-        const CorrectionSum what = valid ? solidCorrectionWhat(P, A, g, i) : CorrectionSum::None;
-        if (what != CorrectionSum::None) {
-            SolidCorrectionAccum acc = solidCorrectionPartialSum(
-                F, A, what,
-                StridedNeighbors{g, A.V.x, A.V.y, A.V.z, F.support2, part, static_cast<std::uint32_t>(Parts)}, i);
-            int r = 0;
-            forEachCorrectionReal(acc, [&](real& v) { part_sum[part][r++][lane] = v; });
-        }
-        __syncthreads();
-        if (part == 0 && valid) {
-            SolidCorrectionAccum acc;
-            if (what != CorrectionSum::None) {
-                int r = 0;
-                forEachCorrectionReal(acc, [&](real& v) {
-                    real sum = part_sum[0][r][lane];
-#pragma unroll
-                    for (int q = 1; q < Parts; ++q) sum += part_sum[q][r][lane];
-                    v = sum;
-                    ++r;
-                });
-            }
+    forEachTaskSplit<Parts, 7, SolidCorrectionAccum>(
+        T, g, SoaPositions{A.V.x, A.V.y, A.V.z}, F.support2,
+        [](SolidCorrectionAccum& acc, auto&& op) { forEachCorrectionReal(acc, op); },
+        [&](std::uint32_t i) { return solidCorrectionWhat(P, A, g, i); },
+        [&](std::uint32_t i, CorrectionSum what, const StridedNeighbors& loop) {
+            return solidCorrectionPartialSum(F, A, what, loop, i);
+        },
+        [&](std::uint32_t i, CorrectionSum what, const SolidCorrectionAccum& acc) {
             (void)solidCorrectionFinish(P, A, what, acc, i);
-        }
-        __syncthreads(); // part_sum is the next task's
-    }
+        });
 }
 
 // ---------------------------------------------------------------- launchers
