@@ -513,9 +513,12 @@ TEST_CASE("Short GPU run of solid decks in every mode", "[solid][gpu][memcheck]"
         Simulation sim(cfg, comm());
         sim.initialize();
         for (LoopMode mode : {LoopMode::PerParticle, LoopMode::CellTasks, LoopMode::CellTasksQueued, LoopMode::CellTasksPacked})
+            for (std::uint32_t split : {1u, 2u, 8u}) // the split passes (their shared memory) in the task modes
             for (bool graph : {false, true}) {
+                if (split > 1 && mode != LoopMode::CellTasks) continue;
                 StepperOptions opt;
                 opt.loop = mode;
+                opt.solid_split = split;
                 opt.use_graph = graph;
                 opt.time_stages = true;
                 auto g = startedStepper(cfg, sim.fluidParams(), sim.particles(), opt);
