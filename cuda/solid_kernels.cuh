@@ -7,8 +7,8 @@
 //! (LoopMode::PerParticle) or over cell tasks (CellTasks); the fused force pass also over the
 //! queued neighbour loop (CellTasksQueued: the stepper passes it with
 //! StepperOptions::queued_solid, else CellTasks); the correction and force passes also with
-//! each task's loops split over several warps (CellTasks with StepperOptions::solid_split > 1). The direct device view makes the neighbour
-//! arguments of the bodies the particle arrays themselves (xs = V.x: slot k is sorted entry k).
+//! each task's loops split over several warps (CellTasks with StepperOptions::solid_split > 1).
+//! The direct device view makes the neighbour arguments of the bodies the particle arrays themselves (xs = V.x: slot k is sorted entry k).
 //! Included once per variant translation unit, which defines AMALGAM_SOLID_KERNELS_FACTORY and
 //! AMALGAM_SOLID_KERNELS_NAME.
 #pragma once
@@ -18,6 +18,8 @@
 #include "solid_kernels.hpp"
 
 #include <amalgam/solver/solid_stages.hpp>
+
+#include <type_traits>
 
 #ifndef AMALGAM_SOLID_KERNELS_FACTORY
 #error "define AMALGAM_SOLID_KERNELS_FACTORY before including solid_kernels.cuh"
@@ -187,19 +189,13 @@ __global__ void __launch_bounds__(32 * Parts)
 
 // ---------------------------------------------------------------- launchers
 
-template <int Parts>
-void launchSolidCorrectionSplit(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
-                                const CellGridView& g, const TaskList& T, cudaStream_t s) {
-    static const unsigned int blocks = persistentBlocks(solidCorrectionTasksSplit<Parts>, 32 * Parts);
-    solidCorrectionTasksSplit<Parts><<<blocks, 32 * Parts, 0, s>>>(P, F, A, g, T);
-}
-
-template <int Parts>
-void launchSolidForcesSplit(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A,
-                            const CellGridView& g, bool continuity, const double* dt_dev, double dt,
-                            const TaskList& T, cudaStream_t s) {
-    static const unsigned int blocks = persistentBlocks(solidForceTasksSplit<Parts>, 32 * Parts);
-    solidForceTasksSplit<Parts><<<blocks, 32 * Parts, 0, s>>>(P, F, A, g, T, continuity, dt_dev, dt);
+// f(std::integral_constant<int, N>{}) for StepperOptions::solid_split = N (2, 4 or 8): the
+// split kernels are templates of their part count.
+template <class F>
+void withSplitParts(std::uint32_t split, F&& f) {
+    if (split == 2) f(std::integral_constant<int, 2>{});
+    else if (split == 4) f(std::integral_constant<int, 4>{});
+    else f(std::integral_constant<int, 8>{});
 }
 
 void launchSolidPredict(const SolidStageParams& P, const FluidParams& F, const SolidStageView& A, std::uint32_t n,
@@ -221,9 +217,11 @@ void launchSolidCorrection(const SolidStageParams& P, const FluidParams& F, cons
                            const TaskList& T, cudaStream_t s) {
     if (n == 0) return;
     if (mode == LoopMode::CellTasks && split > 1) {
-        if (split == 2) launchSolidCorrectionSplit<2>(P, F, A, g, T, s);
-        else if (split == 4) launchSolidCorrectionSplit<4>(P, F, A, g, T, s);
-        else launchSolidCorrectionSplit<8>(P, F, A, g, T, s);
+        withSplitParts(split, [&](auto parts) {
+            constexpr int N = decltype(parts)::value;
+            static const unsigned int blocks = persistentBlocks(solidCorrectionTasksSplit<N>, 32 * N);
+            solidCorrectionTasksSplit<N><<<blocks, 32 * N, 0, s>>>(P, F, A, g, T);
+        });
     } else if (mode == LoopMode::PerParticle) {
         solidCorrectionPerParticle<<<gridFor(n, kSolidBlock), kSolidBlock, 0, s>>>(P, F, A, g, n);
     } else {
@@ -238,9 +236,11 @@ void launchSolidForces(const SolidStageParams& P, const FluidParams& F, const So
                        std::uint32_t drain, std::uint32_t split, const TaskList& T, cudaStream_t s) {
     if (n == 0) return;
     if (mode == LoopMode::CellTasks && split > 1) {
-        if (split == 2) launchSolidForcesSplit<2>(P, F, A, g, continuity, dt_dev, dt, T, s);
-        else if (split == 4) launchSolidForcesSplit<4>(P, F, A, g, continuity, dt_dev, dt, T, s);
-        else launchSolidForcesSplit<8>(P, F, A, g, continuity, dt_dev, dt, T, s);
+        withSplitParts(split, [&](auto parts) {
+            constexpr int N = decltype(parts)::value;
+            static const unsigned int blocks = persistentBlocks(solidForceTasksSplit<N>, 32 * N);
+            solidForceTasksSplit<N><<<blocks, 32 * N, 0, s>>>(P, F, A, g, T, continuity, dt_dev, dt);
+        });
     } else if (mode == LoopMode::PerParticle) {
         solidForcePerParticle<<<gridFor(n, kSolidBlock), kSolidBlock, 0, s>>>(P, F, A, g, n, continuity, dt_dev, dt);
     } else if (mode == LoopMode::CellTasksQueued) {

@@ -370,8 +370,6 @@ AMALGAM_HD_INLINE void solidForcePair(const FluidParams& F, const SolidStagePara
     }
 }
 
-
-
 //! The neighbour loop of stage 2b for one particle over `loop`, before the velocity gradient's
 //! kernel correction (solidForceCorrectGradient): sums over parts of the neighbours add up.
 template <class Loop>
