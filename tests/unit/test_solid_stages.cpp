@@ -339,6 +339,17 @@ TEST_CASE("solid stages: pure shear past yield follows the elastic-perfectly-pla
     CHECK(B.p.yielded[i] == 1);
 }
 
+namespace {
+//! sum += acc, number by number in `each`'s order (what the GPU's split passes do in shared memory).
+template <class Accum, class Each>
+void addAccum(Accum& sum, Accum acc, Each each) {
+    std::vector<real> v;
+    each(acc, [&](real& x) { v.push_back(x); });
+    std::size_t r = 0;
+    each(sum, [&](real& x) { x += v[r++]; });
+}
+} // namespace
+
 TEST_CASE("solid stages: the force sums split over strided parts add up to the whole loop", "[solid][stages]") {
     // what the GPU's split force pass (StepperOptions::solid_split) adds: the parts' partial
     // sums, then the kernel correction of the velocity gradient, against the whole loop
@@ -386,10 +397,7 @@ TEST_CASE("solid stages: the force sums split over strided parts add up to the w
                 for (std::uint32_t part = 0; part < parts; ++part) {
                     SolidForceAccum acc = solidForcePartialSum(
                         b.F, P, V, S.s, S.R, S.B, StridedNeighbors{g, xs, ys, zs, b.F.support2, part, parts}, i);
-                    std::vector<real> v;
-                    forEachAccumReal(acc, [&](real& x) { v.push_back(x); });
-                    int r = 0;
-                    forEachAccumReal(sum, [&](real& x) { x += v[r++]; });
+                    addAccum(sum, acc, [](auto& a, auto&& op) { forEachAccumReal(a, op); });
                     StridedNeighbors{g, xs, ys, zs, b.F.support2, part, parts}(
                         i, Vec3{V.x[i], V.y[i], V.z[i]}, [&](std::uint32_t, const Vec3&, real) { ++pairs; });
                 }
@@ -418,10 +426,7 @@ TEST_CASE("solid stages: the force sums split over strided parts add up to the w
                 for (std::uint32_t part = 0; part < parts; ++part) {
                     SolidCorrectionAccum acc = solidCorrectionPartialSum(
                         b.F, A, what, StridedNeighbors{g, xs, ys, zs, b.F.support2, part, parts}, i);
-                    std::vector<real> v;
-                    forEachCorrectionReal(acc, [&](real& x) { v.push_back(x); });
-                    int r = 0;
-                    forEachCorrectionReal(sum, [&](real& x) { x += v[r++]; });
+                    addAccum(sum, acc, [](auto& a, auto&& op) { forEachCorrectionReal(a, op); });
                 }
                 const double d = solid::symNorm(solid::symSub(sum.m, ref_m.m));
                 worst = std::max(worst, d);
