@@ -8,7 +8,9 @@ Reads OUTPUT_DIR/particles_*.h5 (needs fields v, kind, id; eps_p if written), ta
 radius r_front (the largest horizontal distance from the column axis of a particle joined by a
 path of neighbours closer than 1.5 dx to the deposit's centre), the 99th percentile
 radius, the centre height (highest particle within r0/4 of the axis, + dx/2), the normalised
-runout (r_front - r0)/r0 and, at the end, Lube et al. (2004)'s value: 1.24 a for a < 1.7,
+runout (r_front - r0)/r0, where written the share of the sand flagged `yielded` and the median
+plastic strain of the top of the core (r < r0/4, y > 2 h0/3: the sand that must stay
+undisturbed for a < 1.7), and, at the end, Lube et al. (2004)'s value: 1.24 a for a < 1.7,
 1.6 a^(1/2) above (a = h0/r0). The column axis is the y axis through x = z = 0; gravity -y.
 """
 import argparse
@@ -84,6 +86,8 @@ def main():
             kind = h["kind"][:]
             x = h["x"][:][kind == 2].astype(float)
             v = h["v"][:][kind == 2].astype(float)
+            yl = h["yielded"][:][kind == 2] if "yielded" in h else None
+            ep = h["eps_p"][:][kind == 2].astype(float) if "eps_p" in h else None
             if args.dx is None:
                 deck = h.attrs["deck"]
                 deck = deck.decode() if isinstance(deck, bytes) else deck
@@ -100,14 +104,17 @@ def main():
             r0 = np.sqrt(n_layer * dx * dx / np.pi)  # the lattice column's radius
             print(f"# {len(x)} sand particles, dx = {dx}, h0 = {h0:.4f}, r0 (lattice) = {r0:.4f} "
                   f"(nominal {args.r0}), a = {h0 / r0:.3f}")
-            print("#    t[s]   Ek/Ep0   r_front   r_99    h_centre  runout")
+            print("#    t[s]   Ek/Ep0   r_front   r_99    h_centre  runout  yielded  core_eps_p")
         ek = 0.5 * np.sum(v * v)
         r = np.hypot(x[:, 0], x[:, 2])
         rf = front_radius(x, dx)
         r99 = np.percentile(r, 99)
         centre = r < r0 / 4
         hc = x[centre, 1].max() + dx / 2 if np.any(centre) else 0.0
-        print(f"{t:9.4f} {ek / ep0:8.2e} {rf:8.4f} {r99:8.4f} {hc:8.4f} {(rf - r0) / r0:7.3f}")
+        ys = f"{np.mean(yl > 0):8.2f}" if yl is not None else "       -"
+        core_top = centre & (x[:, 1] - y_floor > 2 * h0 / 3)
+        es = f"{np.median(ep[core_top]):11.3f}" if ep is not None and np.any(core_top) else "          -"
+        print(f"{t:9.4f} {ek / ep0:8.2e} {rf:8.4f} {r99:8.4f} {hc:8.4f} {(rf - r0) / r0:7.3f} {ys} {es}")
     # the deposit's thickness against radius at the end: annuli dx wide, the highest sand
     # particle in each (+ dx/2, the floor's surface at y = min of the first output - dx/2)
     r = np.hypot(x[:, 0], x[:, 2])
