@@ -47,7 +47,8 @@ struct ForceOut {
 };
 
 //! Interleaved copies of what the packed force pass (LoopMode::CellTasksPacked) reads of a
-//! neighbour: three 16-byte loads (32 in double) per pair instead of eleven scalar loads and three divisions.
+//! neighbour: three 16-byte loads (32 in double) per pair instead of eleven scalar loads and
+//! the two divisions of fluidPointQuotients.
 struct alignas(4 * sizeof(real)) Real4 {
     real x, y, z, w;
 };

@@ -202,7 +202,7 @@ parallel:                # MPI domain decomposition (one box per rank, recursive
 gpu:                     # how the CUDA kernels run (amalgam --device cuda; the CPU path ignores it)
   loop: queued           # thread mapping of the fluid force pass: queued (cell tasks, pairs queued
                          # per lane), packed (queued, pairs read interleaved copies: +48 B per
-                         # particle in single, +80 in double), tasks (cell tasks), plain (one thread
+                         # particle in single, +96 in double), tasks (cell tasks), plain (one thread
                          # per particle). Solid decks: plain = per particle, else cell tasks.
                          # Default queued. queued | packed | tasks | plain
   fast_math: false       # kernels with approximate division and square root (single precision

@@ -12,8 +12,6 @@
 #include <amalgam/deck/deck.hpp>
 #include <amalgam/solver/simulation.hpp>
 
-#include <mpi.h>
-
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -152,18 +150,13 @@ int realMain(int argc, char** argv, const amalgam::Communicator& comm) {
 } // namespace
 
 int main(int argc, char** argv) {
-    MPI_Init(&argc, &argv);
-    int code = 0;
-    {
-        amalgam::Communicator comm;
-        try {
-            code = realMain(argc, argv, comm);
-        } catch (const std::exception& e) {
-            std::fprintf(stderr, "amalgam: error (rank %d): %s\n", comm.rank(), e.what());
-            std::fflush(stderr);
-            MPI_Abort(MPI_COMM_WORLD, amalgam::kExitFailure);
-        }
+    const amalgam::MpiSession mpi(argc, argv);
+    amalgam::Communicator comm;
+    try {
+        return realMain(argc, argv, comm);
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "amalgam: error (rank %d): %s\n", comm.rank(), e.what());
+        std::fflush(stderr);
+        amalgam::Communicator::abortAll(amalgam::kExitFailure);
     }
-    MPI_Finalize();
-    return code;
 }

@@ -1,10 +1,20 @@
 #include "comm/mpi_handle.hpp"
 
+#include <cstdlib>
+
 #if defined(OPEN_MPI) && OPEN_MPI
 #include <mpi-ext.h>
 #endif
 
 namespace amalgam {
+
+MpiSession::MpiSession(int& argc, char**& argv) { MPI_Init(&argc, &argv); }
+MpiSession::~MpiSession() { MPI_Finalize(); }
+
+void Communicator::abortAll(int code) {
+    MPI_Abort(MPI_COMM_WORLD, code);
+    std::abort(); // MPI_Abort does not return; this keeps [[noreturn]] true if it did
+}
 
 Communicator::Communicator() : impl_(std::make_unique<Impl>()) {
     MPI_Comm_rank(impl_->comm, &rank_);

@@ -13,6 +13,16 @@
 
 namespace amalgam {
 
+//! MPI for the life of a program: the constructor initialises it, the destructor finalises it.
+//! The program's main holds one, around everything that makes a Communicator.
+class MpiSession {
+public:
+    MpiSession(int& argc, char**& argv);
+    ~MpiSession();
+    MpiSession(const MpiSession&) = delete;
+    MpiSession& operator=(const MpiSession&) = delete;
+};
+
 class Communicator {
 public:
     //! Wraps MPI_COMM_WORLD (MPI must already be initialised).
@@ -55,6 +65,9 @@ public:
     //! (Open MPI's MPIX_Query_cuda_support); false when it says no or cannot say.
     static bool cudaAwareMpi();
     double wallTime() const;
+    //! Ends every rank of MPI_COMM_WORLD with exit code `code` (for an error one rank met
+    //! alone, where a collective shutdown would hang).
+    [[noreturn]] static void abortAll(int code);
 
     struct Impl;
     Impl* impl() const { return impl_.get(); }

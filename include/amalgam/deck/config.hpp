@@ -138,7 +138,7 @@ struct ChecksConfig {
 //! gpu: how the CUDA kernels run (used with --device cuda; the CPU path ignores it)
 struct GpuConfig {
     //! gpu.loop: thread mapping of the fluid force pass: "queued" (default), "packed" (queued
-    //! pairs read interleaved copies: faster gathers, +48 B per particle in single, +80 in
+    //! pairs read interleaved copies: faster gathers, +48 B per particle in single, +96 in
     //! double), "tasks" (cell tasks, no queue) or "plain" (one thread per particle). Solid decks
     //! run their own force pass (per particle for "plain", cell tasks otherwise).
     enum class Loop { Queued, Packed, Tasks, Plain } loop{Loop::Queued};
