@@ -28,6 +28,29 @@ __global__ void fmaKernel(T* out, T a, T b) {
     if (s == T(-1.2345)) out[0] = s; // never true; keeps the chains alive
 }
 
+//! The median of five timed runs of `launch` on `st` (after one untimed run), in ms.
+template <class Launch>
+double medianMs(cudaStream_t st, const Launch& launch) {
+    cudaEvent_t a, b;
+    AMALGAM_CUDA_CHECK(cudaEventCreate(&a));
+    AMALGAM_CUDA_CHECK(cudaEventCreate(&b));
+    launch();
+    std::vector<float> ms;
+    for (int r = 0; r < 5; ++r) {
+        AMALGAM_CUDA_CHECK(cudaEventRecord(a, st));
+        launch();
+        AMALGAM_CUDA_CHECK(cudaEventRecord(b, st));
+        AMALGAM_CUDA_CHECK(cudaEventSynchronize(b));
+        float t = 0;
+        AMALGAM_CUDA_CHECK(cudaEventElapsedTime(&t, a, b));
+        ms.push_back(t);
+    }
+    AMALGAM_CUDA_CHECK(cudaEventDestroy(a));
+    AMALGAM_CUDA_CHECK(cudaEventDestroy(b));
+    std::sort(ms.begin(), ms.end());
+    return ms[ms.size() / 2];
+}
+
 template <class T>
 double fmaRate(cudaStream_t st) {
     int dev = 0, sms = 0;
@@ -36,27 +59,14 @@ double fmaRate(cudaStream_t st) {
     T* out = nullptr;
     AMALGAM_CUDA_CHECK(cudaMalloc(&out, sizeof(T)));
     const int block = 256, blocks = sms * 8;
-    cudaEvent_t a, b;
-    AMALGAM_CUDA_CHECK(cudaEventCreate(&a));
-    AMALGAM_CUDA_CHECK(cudaEventCreate(&b));
-    fmaKernel<T><<<blocks, block, 0, st>>>(out, T(0.999), T(1e-4));
-    AMALGAM_CUDA_CHECK(cudaGetLastError());
-    std::vector<float> ms;
-    for (int r = 0; r < 5; ++r) {
-        AMALGAM_CUDA_CHECK(cudaEventRecord(a, st));
+    const auto launch = [&] {
         fmaKernel<T><<<blocks, block, 0, st>>>(out, T(0.999), T(1e-4));
-        AMALGAM_CUDA_CHECK(cudaEventRecord(b, st));
-        AMALGAM_CUDA_CHECK(cudaEventSynchronize(b));
-        float t = 0;
-        AMALGAM_CUDA_CHECK(cudaEventElapsedTime(&t, a, b));
-        ms.push_back(t);
-    }
-    std::sort(ms.begin(), ms.end());
+        AMALGAM_CUDA_CHECK(cudaGetLastError());
+    };
+    const double ms = medianMs(st, launch);
     const double flops = 2.0 * kChains * kIters * double(block) * blocks;
-    AMALGAM_CUDA_CHECK(cudaEventDestroy(a));
-    AMALGAM_CUDA_CHECK(cudaEventDestroy(b));
     AMALGAM_CUDA_CHECK(cudaFree(out));
-    return flops / (ms[ms.size() / 2] * 1e-3);
+    return flops / (ms * 1e-3);
 }
 
 } // namespace
@@ -70,26 +80,11 @@ DeviceCeilings measureDeviceCeilings() {
     AMALGAM_CUDA_CHECK(cudaMalloc(&src, bytes));
     AMALGAM_CUDA_CHECK(cudaMalloc(&dst, bytes));
     AMALGAM_CUDA_CHECK(cudaMemsetAsync(src, 1, bytes, st));
-    cudaEvent_t a, b;
-    AMALGAM_CUDA_CHECK(cudaEventCreate(&a));
-    AMALGAM_CUDA_CHECK(cudaEventCreate(&b));
-    AMALGAM_CUDA_CHECK(cudaMemcpyAsync(dst, src, bytes, cudaMemcpyDeviceToDevice, st));
-    std::vector<float> ms;
-    for (int r = 0; r < 5; ++r) {
-        AMALGAM_CUDA_CHECK(cudaEventRecord(a, st));
-        AMALGAM_CUDA_CHECK(cudaMemcpyAsync(dst, src, bytes, cudaMemcpyDeviceToDevice, st));
-        AMALGAM_CUDA_CHECK(cudaEventRecord(b, st));
-        AMALGAM_CUDA_CHECK(cudaEventSynchronize(b));
-        float t = 0;
-        AMALGAM_CUDA_CHECK(cudaEventElapsedTime(&t, a, b));
-        ms.push_back(t);
-    }
-    std::sort(ms.begin(), ms.end());
-    c.copy_bytes_per_s = 2.0 * double(bytes) / (ms[ms.size() / 2] * 1e-3);
+    const double ms = medianMs(
+        st, [&] { AMALGAM_CUDA_CHECK(cudaMemcpyAsync(dst, src, bytes, cudaMemcpyDeviceToDevice, st)); });
+    c.copy_bytes_per_s = 2.0 * double(bytes) / (ms * 1e-3);
     AMALGAM_CUDA_CHECK(cudaFree(src));
     AMALGAM_CUDA_CHECK(cudaFree(dst));
-    AMALGAM_CUDA_CHECK(cudaEventDestroy(a));
-    AMALGAM_CUDA_CHECK(cudaEventDestroy(b));
     c.fp32_flops = fmaRate<float>(st);
     c.fp64_flops = fmaRate<double>(st);
     AMALGAM_CUDA_CHECK(cudaStreamDestroy(st));
