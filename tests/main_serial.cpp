@@ -2,11 +2,10 @@
 // with one rank.
 #define CATCH_CONFIG_RUNNER
 #include <catch2/catch.hpp>
-#include <mpi.h>
+#include <amalgam/comm/communicator.hpp>
 
 int main(int argc, char** argv) {
-    MPI_Init(&argc, &argv);
+    const amalgam::MpiSession mpi(argc, argv);
     int result = Catch::Session().run(argc, argv);
-    MPI_Finalize();
     return result;
 }

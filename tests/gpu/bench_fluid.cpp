@@ -25,7 +25,6 @@
 #include <amalgam/solver/simulation.hpp>
 
 #include <cuda_runtime.h>
-#include <mpi.h>
 
 #include <chrono>
 #include <cmath>
@@ -124,7 +123,7 @@ void printSplit(const Result& r) {
 } // namespace
 
 int main(int argc, char** argv) {
-    MPI_Init(&argc, &argv);
+    const amalgam::MpiSession mpi(argc, argv);
     std::vector<double> dxs = {0.0105, 0.0058};
     std::vector<std::string> variants = {"packed-fast", "queued-fast", "packed", "queued", "tasks", "plain"};
     int steps = 40, warmup = 5, layers = 4;
@@ -150,7 +149,6 @@ int main(int argc, char** argv) {
     std::string why;
     if (!cudaDeviceAvailable(&why)) {
         std::printf("no CUDA device: skipping the benchmark (%s)\n", why.c_str());
-        MPI_Finalize();
         return 77;
     }
     Communicator comm;
@@ -244,6 +242,5 @@ int main(int argc, char** argv) {
                     r.dx, r.variant.c_str(), r.ms_step, r.rate, r.bytes_meminfo, r.bytes_own, r.split.forces / s,
                     r.split.walls / s, (r.split.keys + r.split.sort + r.split.ranges + r.split.reorder) / s);
     }
-    MPI_Finalize();
     return 0;
 }

@@ -27,7 +27,6 @@
 #include <amalgam/scene/build.hpp>
 #include <amalgam/solver/simulation.hpp>
 
-#include <mpi.h>
 
 #include <algorithm>
 #include <cmath>
@@ -193,7 +192,7 @@ void printSplit(const Result& r) {
 } // namespace
 
 int main(int argc, char** argv) {
-    MPI_Init(&argc, &argv);
+    const amalgam::MpiSession mpi(argc, argv);
     std::vector<std::string> scenes = {"jelly", "column09", "column20"}, variants = {"tasks"};
     std::vector<int> scales = {1, 10};
     std::string device = "cuda";
@@ -236,7 +235,6 @@ int main(int argc, char** argv) {
     std::string why;
     if (gpu && !cudaDeviceAvailable(&why)) {
         std::printf("no CUDA device: skipping the benchmark (%s); --device cpu times the CPU path\n", why.c_str());
-        MPI_Finalize();
         return 77;
     }
     Communicator comm;
@@ -303,6 +301,5 @@ int main(int argc, char** argv) {
         }
         std::printf("speed-up = (particle-steps/s here) / (the paper's particles / its ms per step on a GTX 1080)\n");
     }
-    MPI_Finalize();
     return 0;
 }

@@ -5,27 +5,24 @@
 #define CATCH_CONFIG_RUNNER
 #include <catch2/catch.hpp>
 
+#include <amalgam/comm/communicator.hpp>
 #include <amalgam/gpu/cuda_fluid.hpp>
-
-#include <mpi.h>
 
 #include <cstdio>
 #include <cstring>
 #include <string>
 
 int main(int argc, char** argv) {
-    MPI_Init(&argc, &argv);
+    const amalgam::MpiSession mpi(argc, argv);
     bool listing = false;
     for (int k = 1; k < argc; ++k)
         if (std::strncmp(argv[k], "--list", 6) == 0) listing = true;
     std::string why;
     if (!listing && !amalgam::gpu::cudaDeviceAvailable(&why)) {
         std::printf("no CUDA device: skipping the GPU tests (%s)\n", why.c_str());
-        MPI_Finalize();
         return 77;
     }
     if (!listing) std::printf("GPU: %s\n", amalgam::gpu::cudaDeviceDescription().c_str());
     const int result = Catch::Session().run(argc, argv);
-    MPI_Finalize();
     return result;
 }

@@ -7,7 +7,8 @@
 #define CATCH_CONFIG_RUNNER
 #define CATCH_CONFIG_NOSTDOUT
 #include <catch2/catch.hpp>
-#include <mpi.h>
+
+#include <amalgam/comm/communicator.hpp>
 
 #include <iostream>
 #include <streambuf>
@@ -38,8 +39,9 @@ std::ostream& clog() { return world_rank == 0 ? std::clog : null_stream; }
 } // namespace Catch
 
 int main(int argc, char** argv) {
-    MPI_Init(&argc, &argv);
-    MPI_Comm_rank(MPI_COMM_WORLD, &world_rank);
+    const amalgam::MpiSession mpi(argc, argv);
+    const amalgam::Communicator world;
+    world_rank = world.rank();
 #if defined(AMALGAM_MPI_TESTS_NEED_GPU)
     // the GPU MPI tests (tests/gpu_mpi): without a usable CUDA device on every rank, all ranks
     // say why and return 77, which ctest reports as skipped
@@ -49,14 +51,10 @@ int main(int argc, char** argv) {
     std::string why;
     if (!listing && !amalgam::mpitest::allRanks(amalgam::gpu::cudaDeviceAvailable(&why))) {
         if (world_rank == 0) std::printf("no CUDA device on every rank: skipping the GPU MPI tests (%s)\n", why.c_str());
-        MPI_Finalize();
         return 77;
     }
 #endif
-    int result = Catch::Session().run(argc, argv);
+    const int result = Catch::Session().run(argc, argv);
     // every rank must agree on the exit code: a test that failed anywhere failed everywhere
-    int worst = 0;
-    MPI_Allreduce(&result, &worst, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
-    MPI_Finalize();
-    return worst;
+    return static_cast<int>(world.max(static_cast<std::int64_t>(result)));
 }
