@@ -8,7 +8,8 @@
 //! queued neighbour loop (CellTasksQueued: the stepper passes it with
 //! StepperOptions::queued_solid, else CellTasks); the correction and force passes also with
 //! each task's loops split over several warps (CellTasks with StepperOptions::solid_split > 1).
-//! The direct device view makes the neighbour arguments of the bodies the particle arrays themselves (xs = V.x: slot k is sorted entry k).
+//! The direct device view makes the neighbour arguments of the bodies the particle arrays
+//! themselves (xs = V.x: slot k is sorted entry k).
 //! Included once per variant translation unit, which defines AMALGAM_SOLID_KERNELS_FACTORY and
 //! AMALGAM_SOLID_KERNELS_NAME.
 #pragma once

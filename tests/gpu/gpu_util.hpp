@@ -57,7 +57,8 @@ inline Variant parseVariant(const std::string& name) {
     if (name.find("-kindtasks") != std::string::npos) v.opt.kind_tasks = true;
     // "-qsolid": a solid deck's fused force pass over the queued neighbour loop
     if (name.find("-qsolid") != std::string::npos) v.opt.queued_solid = true;
-    // "-splitN": a solid deck's correction and force passes with each task's loops split over N warps
+    // "-splitN": a solid deck's correction and force passes, each task's loops split over N
+    // warps
     const std::size_t sp = name.find("-split");
     if (sp != std::string::npos) v.opt.solid_split = static_cast<std::uint32_t>(std::stoul(name.substr(sp + 6)));
     // "-drainN": the queued loops' drain (StepperOptions::queue_drain), e.g. -drain32 for the

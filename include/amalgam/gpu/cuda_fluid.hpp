@@ -153,8 +153,8 @@ struct StepperOptions {
     bool queued_solid{false};
     //! The cell-task modes on a solid deck: the correction and fused force passes split each
     //! task's neighbour loops over this many warps of a block (1: off; 2, 4 or kSolidSplitMax),
-    //! each taking every split-th candidate of a row, and add the parts in order. For small scenes, whose
-    //! few tasks leave most of the GPU idle. The sums are added in another order than the
+    //! each taking every split-th candidate of a row, and add the parts in order. For small
+    //! scenes, whose few tasks leave most of the GPU idle. The sums are added in another order than the
     //! CPU's (tested against the CPU at the GPU tolerance, not bitwise). Overrides
     //! queued_solid. 1 (default until it has run on a GPU): off.
     std::uint32_t solid_split{1};
