@@ -97,8 +97,16 @@ bodies:                  # the scene: a list of bodies, sampled on a lattice of 
         lower: [0.0, 0.0]   # lower corner [m]. Required. Must be < upper in every dimension
         upper: [1.0, 2.0]   # upper corner [m]. Required
     velocity: [0.0, 0.0] # initial velocity [m/s]. Default zero. Boundary bodies stay at rest
-    hydrostatic: true    # start with hydrostatic pressure and density. Default false.
-                         # Only for fluid bodies; needs nonzero gravity and `surface`
+    hydrostatic: true    # start at rest under gravity. Default false. Fluid and solid bodies;
+                         # needs nonzero gravity and `surface`. A fluid gets p = rho0 g depth; a
+                         # solid the geostatic (at-rest) stress sigma = -rho0 g depth (K0 I +
+                         # (1 - K0) g^ g^), K0 = nu / (1 - nu) (a laterally confined elastic layer
+                         # under its own weight), p = rho0 g depth (1 + 2 K0) / 3; both with the
+                         # Tait density of their p. depth = surface - height along -gravity, so
+                         # the state is the static one of a layer whose top is normal to gravity.
+                         # Where that state lies outside the yield cone (2D plane-strain cone with
+                         # phi below 34 deg at nu = 0.3) the first evaluation maps it onto
+                         # the cone
     surface: 2.0         # free-surface height, measured along -gravity [m], for the hydrostatic
                          # start. Default 0. Required when hydrostatic is true, and then not below
                          # the top of the body; must stay 0 when hydrostatic is false

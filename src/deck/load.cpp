@@ -925,9 +925,10 @@ Config buildConfig(const Context& ctx, const DNode& root) {
         }
 
         if (b.hydrostatic) {
-            if (b.kind != BodyKind::Fluid)
+            if (b.kind == BodyKind::Boundary)
                 ctx.fail(mk.hydrostatic, path + ".hydrostatic",
-                         path + ".hydrostatic applies to fluid bodies only (" + who + " has kind boundary)");
+                         path + ".hydrostatic applies to fluid and solid bodies only (" + who +
+                             " has kind boundary)");
             if (gravity_zero)
                 ctx.fail(mk.hydrostatic, path + ".hydrostatic",
                          path + ".hydrostatic is true but gravity is zero: a hydrostatic start needs gravity");
@@ -947,7 +948,7 @@ Config buildConfig(const Context& ctx, const DNode& root) {
             if (b.surface < top_height - 1e-9 * std::max(1.0, std::fabs(top_height)))
                 ctx.fail(mk.surface, path + ".surface",
                          path + ".surface = " + num(b.surface) + " lies below the top of the body (" +
-                             num(top_height) + " along -gravity); put the free surface at or above the top of the fluid");
+                             num(top_height) + " along -gravity); put the free surface at or above the top of the body");
         } else if (b.surface != 0) {
             ctx.fail(mk.surface, path + ".surface",
                      path + ".surface is set (" + num(b.surface) + ") but " + path +

@@ -1,5 +1,6 @@
 #include <amalgam/fluid/eos.hpp>
 #include <amalgam/scene/build.hpp>
+#include <amalgam/solid/constitutive.hpp>
 #include <amalgam/solver/solid_stages.hpp>
 
 #include <cmath>
@@ -81,10 +82,19 @@ void buildScene(const Config& cfg, const Communicator& comm, Particles& p) {
         const MaterialConfig& mat = cfg.materials[body.material];
         const TaitEos eos(mat.rest_density, mat.sound_speed, mat.gamma);
         real rho = mat.rest_density, pres = 0;
-        if (body.kind == BodyKind::Fluid && body.hydrostatic && gn > 0) {
+        SymTensor3 s0{};
+        if (body.hydrostatic && gn > 0) {
             const real height = -dot(x, cfg.gravity) / gn; // coordinate along -g
             const real depth = std::max(real(0), body.surface - height);
-            pres = mat.rest_density * gn * depth;
+            const real q = mat.rest_density * gn * depth; // weight of the column above
+            if (body.kind == BodyKind::Fluid) {
+                pres = q;
+            } else {
+                // geostatic start: sigma = -q (K0 I + (1 - K0) g^ g^), the confined state
+                const real k0 = solid::geostaticK0(mat.solid.poisson_ratio);
+                pres = q * (1 + 2 * k0) / 3;
+                s0 = solid::geostaticDeviator(q, k0, (1 / gn) * cfg.gravity);
+            }
             rho = eos.density(pres);
         }
         p.x[k] = x.x; p.y[k] = x.y; p.z[k] = x.z;
@@ -100,6 +110,10 @@ void buildScene(const Config& cfg, const Communicator& comm, Particles& p) {
         p.id[k] = my_id;
         p.kind[k] = fluid ? kFluid : (solid ? (body.fixed ? kFixedSolid : kSolid) : kBoundary);
         p.material[k] = body.material;
+        if (p.solid_enabled) {
+            p.sxx[k] = s0.xx; p.sxy[k] = s0.xy; p.sxz[k] = s0.xz;
+            p.syy[k] = s0.yy; p.syz[k] = s0.yz; p.szz[k] = s0.zz;
+        }
         ++k;
     });
 }

@@ -557,14 +557,14 @@ TEST_CASE("deck: cross-key conflicts are explained", "[deck]") {
               "bodies[0].hydrostatic is true but gravity is zero: a hydrostatic start needs gravity");
         CHECK(errorOf(with("hydrostatic: true", "hydrostatic: true\n    surface: 0.4", h)).message ==
               "bodies[0].surface = 0.4 lies below the top of the body (0.5 along -gravity); put the free surface at or "
-              "above the top of the fluid");
+              "above the top of the body");
         const Config ok = loadDeckFromString(with("hydrostatic: true", "hydrostatic: true\n    surface: 0.5", h), "d");
         CHECK(ok.bodies[0].hydrostatic);
         CHECK(ok.bodies[0].surface == real(0.5));
         CHECK(errorOf(with("    material: water\n", "    material: water\n    surface: 0.5\n")).message ==
               "bodies[0].surface is set (0.5) but bodies[0].hydrostatic is false; set hydrostatic: true or remove surface");
         CHECK(errorOf(with("    material: water\n", "    material: water\n    hydrostatic: true\n    surface: 1\n    kind: boundary\n")).message ==
-              "bodies[0].hydrostatic applies to fluid bodies only (bodies[0] ('column') has kind boundary)");
+              "bodies[0].hydrostatic applies to fluid and solid bodies only (bodies[0] ('column') has kind boundary)");
     }
     SECTION("output names") {
         CHECK(errorOf(kBase + "output: {prefix: a/b}\n").message == "output.prefix: must be a plain file name without '/', got 'a/b'");

@@ -816,3 +816,43 @@ TEST_CASE("solid: Monaghan artificial stress", "[solid]") {
         CHECK(artificialStressFactor(0.0, 1.0, 4) == 0);
     }
 }
+
+TEST_CASE("solid: geostatic at-rest state", "[solid]") {
+    // K0 = nu / (1 - nu): no lateral strain under a vertical load, sigma_h = nu / (1 - nu) sigma_v
+    CHECK(relErr(geostaticK0(real(0.3)), 0.3 / 0.7) < kTight);
+    CHECK(relErr(geostaticK0(real(0.25)), 1.0 / 3.0) < kTight);
+    const real q = 1000, k0 = geostaticK0(real(0.3));
+    // vertical gravity: s = diag(q (1 - K0) / 3, -2 q (1 - K0) / 3, q (1 - K0) / 3)
+    const SymTensor3 s = geostaticDeviator(q, k0, Vec3{0, -1, 0});
+    const double a = q * (1 - k0) / 3;
+    CHECK(std::fabs(s.trace()) < kTight * q);
+    CHECK(relErr(s.xx, a) < kTight);
+    CHECK(relErr(s.zz, a) < kTight);
+    CHECK(relErr(s.yy, -2 * a) < kTight);
+    CHECK(std::fabs(s.xy) + std::fabs(s.xz) + std::fabs(s.yz) < kTight * q);
+    // any gravity direction: the Cauchy stress -p I + s has the traction -q g along g and
+    // -K0 q on every direction normal to g
+    const real p = q * (1 + 2 * k0) / 3;
+    const Vec3 g = (1 / std::sqrt(real(14))) * Vec3{1, -3, 2}, t1 = (1 / std::sqrt(real(5))) * Vec3{2, 0, -1};
+    const SymTensor3 sig = cauchyStress(geostaticDeviator(q, k0, g), p);
+    auto dir = [&](const Vec3& n) {
+        Vec3 r{};
+        for (int i = 0; i < 3; ++i)
+            for (int j = 0; j < 3; ++j) r[i] += symGet(sig, i, j) * n[j];
+        return r;
+    };
+    const Vec3 tg = dir(g), tn = dir(t1);
+    for (int i = 0; i < 3; ++i) {
+        CHECK(std::fabs(tg[i] + q * g[i]) < 10 * kTight * q);
+        CHECK(std::fabs(tn[i] + k0 * q * t1[i]) < 10 * kTight * q);
+    }
+    CHECK(std::fabs(pressureOf(sig) - p) < 10 * kTight * q);
+    // dry sand, phi = 30: inside the 3D compression cone, sqrt(J2) / (3 alpha p) =
+    // ((1 - K0) / sqrt 3) / (alpha (1 + 2 K0)) = 0.7692; outside the plane-strain cone
+    // (alpha = tan phi / sqrt(9 + 12 tan^2 phi)): 1.1094
+    const SolidParams c3 = makePreset(3.537e5, 0.3, 30, 0, true, DPCone::Compression3D);
+    const SolidParams ps = makePreset(3.537e5, 0.3, 30, 0, true, DPCone::PlaneStrainBui2008);
+    CHECK(std::fabs(sqrtJ2(s) / coneRadius(p, c3) - 0.7692) < 1e-3);
+    CHECK(yieldFunction(s, p, c3) < 0);
+    CHECK(std::fabs(sqrtJ2(s) / coneRadius(p, ps) - 1.1094) < 1e-3);
+}

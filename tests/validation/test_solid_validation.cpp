@@ -271,7 +271,7 @@ double frontRadius(const Particles& p, double dx) {
 //! Runs a column deck until the sand is at rest (kinetic energy below 1e-4 of the initial
 //! potential energy, checked every 0.02 s) or t_max.
 ColumnResult runColumn(const std::string& deck_rel, const std::string& name, const std::vector<std::string>& ov,
-                       double t_max, bool geostatic) {
+                       double t_max) {
     Communicator comm;
     Config cfg = loadCase(deck_rel, name, ov);
     Simulation sim(cfg, comm);
@@ -293,25 +293,6 @@ ColumnResult runColumn(const std::string& deck_rel, const std::string& name, con
     res.h0 = ymax + dx / 2;
     res.r0 = std::sqrt(double(layer) * dx * dx / M_PI); // the lattice column's radius
     for (std::size_t i = 0; i < p.n_owned; ++i) res.particles += p.kind[i] == kSolid ? 1 : 0;
-    if (geostatic) {
-        // the column as it stands in its cylinder before the lift: sigma_yy = -rho0 g depth,
-        // sigma_xx = sigma_zz = K0 sigma_yy with K0 = nu / (1 - nu) (elastic, inside the cone)
-        const MaterialConfig& mc = cfg.materials[0];
-        const double nu = mc.solid.poisson_ratio, K0 = nu / (1 - nu), rho0 = mc.rest_density;
-        const TaitEos eos(mc.rest_density, mc.sound_speed, mc.gamma);
-        for (std::size_t i = 0; i < p.n_owned; ++i) {
-            if (p.kind[i] != kSolid) continue;
-            const double syy = -rho0 * g * (res.h0 - p.y[i]), sxx = K0 * syy;
-            const double pr = -(syy + 2 * sxx) / 3;
-            p.sxx[i] = sxx + pr;
-            p.szz[i] = sxx + pr;
-            p.syy[i] = syy + pr;
-            p.sxy[i] = p.sxz[i] = p.syz[i] = 0;
-            p.rho[i] = eos.density(pr);
-            p.p[i] = pr;
-        }
-        sim.refresh();
-    }
     double t = 0;
     while (t < t_max - 1e-9) {
         t = std::min(t + 0.02, t_max);
@@ -355,7 +336,7 @@ const ColumnResult& column09() {
          "bodies[1].shape={union: [{cylinder: {center: [0, -0.03, 0], radius: 0.36, length: 0.03, axis: y}},"
          " {difference: [{cylinder: {center: [0, 0, 0], radius: 0.36, length: 0.03, axis: y}},"
          " {cylinder: {center: [0, 0, 0], radius: 0.33, length: 0.03, axis: y}}]}]}"},
-        1.0, false);
+        1.0);
     return r;
 }
 } // namespace
@@ -384,7 +365,7 @@ TEST_CASE("sand column collapse a = 2.0 (3D, axisymmetric): runout within 15% of
                                       "bodies[1].shape={union: [{cylinder: {center: [0, -0.0375, 0], radius: 0.4575, length: 0.0375, axis: y}},"
                                       " {difference: [{cylinder: {center: [0, 0, 0], radius: 0.4575, length: 0.0375, axis: y}},"
                                       " {cylinder: {center: [0, 0, 0], radius: 0.42, length: 0.0375, axis: y}}]}]}"},
-                                     1.2, false);
+                                     1.2);
     reportColumn("sand_column_a20_coarse", r);
     const double ref = lubeRunout(r.h0 / r.r0);
     CHECK(std::abs(r.runout - ref) <= 0.15 * ref);
@@ -405,7 +386,7 @@ TEST_CASE("wet sand column a = 2.0 with 1 kPa cohesion stands (critical height 3
                                       "bodies[1].shape={union: [{cylinder: {center: [0, -0.0375, 0], radius: 0.4575, length: 0.0375, axis: y}},"
                                       " {difference: [{cylinder: {center: [0, 0, 0], radius: 0.4575, length: 0.0375, axis: y}},"
                                       " {cylinder: {center: [0, 0, 0], radius: 0.42, length: 0.0375, axis: y}}]}]}"},
-                                     0.6, false);
+                                     0.6);
     std::printf("  wet sand c = 1 kPa: runout %.3f, h_centre/h0 %.3f, t = %.3f s, %zu particles, %.1f s\n", r.runout,
                 r.h_centre / r.h0, r.t, r.particles, r.secs);
     record("wet_sand_column_a20_c1000", "runout (r_inf - r0)/r0 of a standing column", r.runout, 0.05, r.particles,
@@ -508,4 +489,111 @@ TEST_CASE("infinite sand slope: stands below atan(sin phi), slides above at g (s
             CHECK(r.v_max_end < 0.005);
         }
     }
+}
+
+namespace {
+struct LayerRun {
+    double v_max{0};       //!< largest sand speed over the samples [m/s]
+    int yielded{0};        //!< interior sand particles flagged yielded, summed over the samples
+    double syy_mean{0};    //!< interior mean of sigma_yy / (-rho0 g depth) at the end
+    double syy_dev{0};     //!< its largest |. - 1| over the interior particles at the end
+    double k_dev{0};       //!< largest |sigma_xx / (K0 sigma_yy) - 1| over the interior at the end
+    std::size_t particles{0};
+    long steps{0};
+    double secs{0};
+};
+
+//! A laterally infinite (periodic in x and z) 3D sand layer 5 cm deep (dry_sand_30, the column
+//! decks' sand) on a rough floor 3 layers thick under vertical gravity, dx = 5 mm, to t = 0.3 s;
+//! `geostatic`: started from the at-rest state (hydrostatic: true, surface: 0.05).
+LayerRun runLayer(bool geostatic) {
+    Communicator comm;
+    const std::string name = geostatic ? "sand_layer_geostatic" : "sand_layer_at_zero_stress";
+    std::string deck = R"(domain: {dim: 3, lower: [0, -0.015, 0], upper: [0.05, 0.06, 0.05], periodic: [true, false, true]}
+gravity: [0, -9.81, 0]
+materials:
+  sand:
+    rest_density: 2200
+    solid: {preset: dry_sand_30, tension_cracking: true, wall_friction_angle: 30}
+bodies:
+  - {name: floor, kind: boundary, material: sand, shape: {box: {lower: [0, -0.015, 0], upper: [0.05, 0, 0.05]}}}
+  - name: layer
+    kind: solid
+    material: sand
+    shape: {box: {lower: [0, 0, 0], upper: [0.05, 0.05, 0.05]}}
+)";
+    if (geostatic) deck += "    hydrostatic: true\n    surface: 0.05\n";
+    deck += R"(sph: {dx: 0.005, artificial_viscosity: {alpha: 0.1, beta: 0.0}, artificial_stress: {epsilon: 0.3, n: 4}}
+time: {end: 0.3, output_interval: 0}
+output: {dir: )" + std::string(AMALGAM_BINARY_DIR) + "/tests/validation_out/" + name + "}\n";
+    Config cfg = loadDeckFromString(deck, name + ".yaml");
+    Simulation sim(cfg, comm);
+    const double t0 = wallSeconds();
+    sim.initialize();
+    Particles& p = sim.particles();
+    LayerRun r;
+    // interior: more than 2h from the free surface and from the floor (the SPH sums there are
+    // truncated: the top layer, half a dx deep, carries about half its overburden)
+    const double rho0 = cfg.materials[0].rest_density, g = 9.81, h = cfg.sph.h_factor * cfg.sph.dx;
+    const double nu = cfg.materials[0].solid.poisson_ratio, k0 = nu / (1 - nu);
+    auto interior = [&](std::size_t i) { return p.kind[i] == kSolid && 0.05 - p.y[i] > 2 * h && p.y[i] > 2 * h; };
+    for (int k = 1; k <= 15; ++k) {
+        sim.advance(0.02 * k);
+        for (std::size_t i = 0; i < p.n_owned; ++i)
+            if (p.kind[i] == kSolid) {
+                r.v_max = std::max(r.v_max, std::hypot(double(p.vx[i]), double(p.vy[i]), double(p.vz[i])));
+                if (interior(i)) r.yielded += p.yielded[i];
+            }
+    }
+    int n = 0;
+    for (std::size_t i = 0; i < p.n_owned; ++i) {
+        if (p.kind[i] == kSolid) ++r.particles;
+        if (!interior(i)) continue;
+        const double depth = 0.05 - p.y[i], syy = p.syy[i] - p.p[i], sxx = p.sxx[i] - p.p[i];
+        const double ry = syy / (-rho0 * g * depth);
+        r.syy_mean += ry;
+        r.syy_dev = std::max(r.syy_dev, std::abs(ry - 1));
+        r.k_dev = std::max(r.k_dev, std::abs(sxx / (k0 * syy) - 1));
+        ++n;
+    }
+    r.syy_mean /= std::max(n, 1);
+    r.steps = sim.state().step;
+    r.secs = wallSeconds() - t0;
+    return r;
+}
+} // namespace
+
+TEST_CASE("geostatic start: a sand layer at rest stays at rest, inside the cone, at sigma_yy = -rho g depth",
+          "[solid][geostatic]") {
+    // bodies[i].hydrostatic on a solid sets sigma = -rho0 g depth (K0 I + (1 - K0) g^ g^),
+    // K0 = nu / (1 - nu) = 0.4286 for the preset's nu = 0.3 (the oedometric state a laterally
+    // confined elastic layer takes under its own weight), with the Tait density of its
+    // pressure; with phi = 30 and the 3D compression cone it lies inside the cone
+    // (sqrt(J2) / (3 alpha p) = 0.77). The periodic layer is laterally confined, so that state
+    // is the static answer: the layer must not move, yield or change its stress. Released
+    // from zero stress instead, it drops onto the floor and bounces at the P-wave period.
+    // The SPH sums are truncated at the free surface, so the particles readjust a little
+    // (the top layer starts with its continuum overburden but carries about half of it): the
+    // checks allow that readjustment, a tenth of the bounce's velocity scale g H / c_P, and
+    // the layer-to-layer ripple of the discrete equilibrium (measured +-5 %), not more.
+    const LayerRun geo = runLayer(true), zero = runLayer(false);
+    const solid::SolidParams sp = solid::makePreset(3.537e5, 0.3, 30, 0, true, solid::DPCone::Compression3D);
+    const double c_p = solid::pWaveSpeed(sp, 2200), v_bounce = 9.81 * 0.05 / c_p;
+    std::printf("  sand layer, geostatic start: largest speed %.2e m/s (g H / c_P %.2e), interior yielded %d, "
+                "sigma_yy / (-rho g depth) mean %.4f, largest deviation %.3f, K / K0 within %.4f; %zu particles, "
+                "%ld steps, %.1f s\n",
+                geo.v_max, v_bounce, geo.yielded, geo.syy_mean, geo.syy_dev, geo.k_dev, geo.particles, geo.steps,
+                geo.secs);
+    std::printf("  sand layer from zero stress: largest speed %.2e m/s, interior yielded %d, sigma_yy mean %.4f, K / K0 "
+                "within %.4f\n",
+                zero.v_max, zero.yielded, zero.syy_mean, zero.k_dev);
+    record("sand_layer_geostatic", "largest sand speed over 0.3 s from the geostatic start / (g H / c_P)",
+           geo.v_max / v_bounce, 0.1, geo.particles, geo.steps, geo.secs);
+    CHECK(geo.v_max < 0.1 * v_bounce);
+    CHECK(geo.yielded == 0);
+    CHECK(std::abs(geo.syy_mean - 1) < 0.02);
+    CHECK(geo.syy_dev < 0.1);
+    CHECK(geo.k_dev < 0.01);
+    // the check tells the two starts apart: from zero stress the layer bounces
+    CHECK(zero.v_max > 10 * geo.v_max);
 }

@@ -176,5 +176,19 @@ AMALGAM_HD_INLINE ReturnMapResult returnMap(const SymTensor3& s, real p, const S
     return out;
 }
 
+// ------------------------------------------------------------------ initial state
+
+//! Lateral stress ratio K0 = sigma_h / sigma_v of a linear elastic layer loaded by its own
+//! weight with no lateral strain (oedometric): nu / (1 - nu).
+AMALGAM_HD_INLINE real geostaticK0(real nu) { return nu / (1 - nu); }
+
+//! Deviatoric part of the geostatic stress sigma = -q (K0 I + (1 - K0) g g) (q = rho |g| depth
+//! the weight above, g the unit gravity direction, compression negative): s = -q (1 - K0)
+//! (g g - I/3). Its pressure is p = q (1 + 2 K0) / 3. With 0 <= K0 <= 1 the principal stresses
+//! are -q (vertical) and -K0 q (both lateral; in 2D plane strain z is lateral too).
+AMALGAM_HD_INLINE SymTensor3 geostaticDeviator(real q, real k0, const Vec3& g_unit) {
+    return symScale(-q * (1 - k0), deviator(symOuter(g_unit, g_unit)));
+}
+
 } // namespace solid
 } // namespace amalgam
