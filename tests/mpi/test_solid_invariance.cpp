@@ -66,9 +66,12 @@ TEST_CASE("2D soil bank failing on walls: bitwise the same on any number of rank
     checkInvariant(cfg, 0.1);
 }
 
-TEST_CASE("3D sand column on a floor: bitwise the same on any number of ranks", "[mpi][solid]") {
+TEST_CASE("3D sand column on a floor, from the geostatic start: bitwise the same on any number of ranks",
+          "[mpi][solid]") {
+    // the geostatic start (bodies[0].hydrostatic) sets each particle's stress from its depth
+    // on whichever rank builds it
     const Config cfg = loadCase("13_sand_column_3d/sand_column_a09.yaml", "invariance_sand_column_3d",
-                                {"sph.dx=0.02", "domain.lower=[-0.3, -0.06, -0.3]", "domain.upper=[0.3, 0.12, 0.3]",
+                                {"bodies[0].hydrostatic=true", "bodies[0].surface=0.09", "sph.dx=0.02", "domain.lower=[-0.3, -0.06, -0.3]", "domain.upper=[0.3, 0.12, 0.3]",
                                  "bodies[1].shape={cylinder: {center: [0, -0.06, 0], radius: 0.26, length: 0.06, axis: y}}"});
     checkInvariant(cfg, 0.1);
 }
