@@ -11,6 +11,9 @@
 #        amalgam inputs/13_sand_column_3d/sand_column_a09.yaml --set materials.sand.solid.friction_angle=40
 #        (the paper's three angles: 20, 30, 40 degrees; the preset dry_sand_30 sets the rest)
 # Without tension cracking (Fig. 7e, the sand clumps): sand_column_a09_no_tension_cracking.yaml
+# Standing in its tube before the lift (geostatic K0 stress instead of none; to t = 0.6 s at this
+# dx: runout +1.8 %, centre 0.824 h0, deposit at rest by t = 0.4 s; the start below: +4.4 %, 0.815):
+#        amalgam inputs/13_sand_column_3d/sand_column_a09.yaml --set bodies[0].hydrostatic=true --set bodies[0].surface=0.09
 # Study at full resolution: scripts/solid/sand_column_study.sh; coarse gate in
 # tests/validation/test_solid_validation.cpp ([solid][column], r0/dx = 8).
 domain:
