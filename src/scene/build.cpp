@@ -91,9 +91,10 @@ void buildScene(const Config& cfg, const Communicator& comm, Particles& p) {
                 pres = q;
             } else {
                 // geostatic start: sigma = -q (K0 I + (1 - K0) g^ g^), the confined state
-                const real k0 = solid::geostaticK0(mat.solid.poisson_ratio);
-                pres = q * (1 + 2 * k0) / 3;
-                s0 = solid::geostaticDeviator(q, k0, (1 / gn) * cfg.gravity);
+                const solid::GeostaticState st =
+                    solid::geostaticState(q, solid::geostaticK0(mat.solid.poisson_ratio), (1 / gn) * cfg.gravity);
+                pres = st.p;
+                s0 = st.s;
             }
             rho = eos.density(pres);
         }

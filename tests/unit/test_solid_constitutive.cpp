@@ -823,7 +823,10 @@ TEST_CASE("solid: geostatic at-rest state", "[solid]") {
     CHECK(relErr(geostaticK0(real(0.25)), 1.0 / 3.0) < kTight);
     const real q = 1000, k0 = geostaticK0(real(0.3));
     // vertical gravity: s = diag(q (1 - K0) / 3, -2 q (1 - K0) / 3, q (1 - K0) / 3)
-    const SymTensor3 s = geostaticDeviator(q, k0, Vec3{0, -1, 0});
+    const GeostaticState vert = geostaticState(q, k0, Vec3{0, -1, 0});
+    const SymTensor3& s = vert.s;
+    const real p = vert.p;
+    CHECK(relErr(p, q * (1 + 2 * k0) / 3) < kTight);
     const double a = q * (1 - k0) / 3;
     CHECK(std::fabs(s.trace()) < kTight * q);
     CHECK(relErr(s.xx, a) < kTight);
@@ -832,9 +835,9 @@ TEST_CASE("solid: geostatic at-rest state", "[solid]") {
     CHECK(std::fabs(s.xy) + std::fabs(s.xz) + std::fabs(s.yz) < kTight * q);
     // any gravity direction: the Cauchy stress -p I + s has the traction -q g along g and
     // -K0 q on every direction normal to g
-    const real p = q * (1 + 2 * k0) / 3;
     const Vec3 g = (1 / std::sqrt(real(14))) * Vec3{1, -3, 2}, t1 = (1 / std::sqrt(real(5))) * Vec3{2, 0, -1};
-    const SymTensor3 sig = cauchyStress(geostaticDeviator(q, k0, g), p);
+    const GeostaticState obl = geostaticState(q, k0, g);
+    const SymTensor3 sig = cauchyStress(obl.s, obl.p);
     auto dir = [&](const Vec3& n) {
         Vec3 r{};
         for (int i = 0; i < 3; ++i)

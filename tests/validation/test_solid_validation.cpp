@@ -8,6 +8,7 @@
 
 #include <amalgam/comm/communicator.hpp>
 #include <amalgam/solid/constitutive.hpp>
+#include <amalgam/solver/solid_stages.hpp>
 
 #include <catch2/catch.hpp>
 
@@ -498,6 +499,7 @@ struct LayerRun {
     double syy_mean{0};    //!< interior mean of sigma_yy / (-rho0 g depth) at the end
     double syy_dev{0};     //!< its largest |. - 1| over the interior particles at the end
     double k_dev{0};       //!< largest |sigma_xx / (K0 sigma_yy) - 1| over the interior at the end
+    double v_bounce{0};    //!< the bounce's velocity scale g H / c_P of the layer's sand [m/s]
     std::size_t particles{0};
     long steps{0};
     double secs{0};
@@ -535,7 +537,8 @@ output: {dir: )" + std::string(AMALGAM_BINARY_DIR) + "/tests/validation_out/" + 
     // interior: more than 2h from the free surface and from the floor (the SPH sums there are
     // truncated: the top layer, half a dx deep, carries about half its overburden)
     const double rho0 = cfg.materials[0].rest_density, g = 9.81, h = cfg.sph.h_factor * cfg.sph.dx;
-    const double nu = cfg.materials[0].solid.poisson_ratio, k0 = nu / (1 - nu);
+    const double k0 = solid::geostaticK0(cfg.materials[0].solid.poisson_ratio);
+    r.v_bounce = g * 0.05 / solid::pWaveSpeed(solidParamsOf(cfg.materials[0].solid, 3), rho0);
     auto interior = [&](std::size_t i) { return p.kind[i] == kSolid && 0.05 - p.y[i] > 2 * h && p.y[i] > 2 * h; };
     for (int k = 1; k <= 15; ++k) {
         sim.advance(0.02 * k);
@@ -577,8 +580,7 @@ TEST_CASE("geostatic start: a sand layer at rest stays at rest, inside the cone,
     // checks allow that readjustment, a tenth of the bounce's velocity scale g H / c_P, and
     // the layer-to-layer ripple of the discrete equilibrium (measured +-5 %), not more.
     const LayerRun geo = runLayer(true), zero = runLayer(false);
-    const solid::SolidParams sp = solid::makePreset(3.537e5, 0.3, 30, 0, true, solid::DPCone::Compression3D);
-    const double c_p = solid::pWaveSpeed(sp, 2200), v_bounce = 9.81 * 0.05 / c_p;
+    const double v_bounce = geo.v_bounce;
     std::printf("  sand layer, geostatic start: largest speed %.2e m/s (g H / c_P %.2e), interior yielded %d, "
                 "sigma_yy / (-rho g depth) mean %.4f, largest deviation %.3f, K / K0 within %.4f; %zu particles, "
                 "%ld steps, %.1f s\n",

@@ -182,12 +182,16 @@ AMALGAM_HD_INLINE ReturnMapResult returnMap(const SymTensor3& s, real p, const S
 //! weight with no lateral strain (oedometric): nu / (1 - nu).
 AMALGAM_HD_INLINE real geostaticK0(real nu) { return nu / (1 - nu); }
 
-//! Deviatoric part of the geostatic stress sigma = -q (K0 I + (1 - K0) g g) (q = rho |g| depth
-//! the weight above, g the unit gravity direction, compression negative): s = -q (1 - K0)
-//! (g g - I/3). Its pressure is p = q (1 + 2 K0) / 3. With 0 <= K0 <= 1 the principal stresses
+//! The geostatic (at-rest) stress sigma = -p I + s = -q (K0 I + (1 - K0) g g), with q = rho |g|
+//! depth the weight above and g the unit gravity direction (compression negative):
+//! p = q (1 + 2 K0) / 3, s = -q (1 - K0) (g g - I/3). With 0 <= K0 <= 1 the principal stresses
 //! are -q (vertical) and -K0 q (both lateral; in 2D plane strain z is lateral too).
-AMALGAM_HD_INLINE SymTensor3 geostaticDeviator(real q, real k0, const Vec3& g_unit) {
-    return symScale(-q * (1 - k0), deviator(symOuter(g_unit, g_unit)));
+struct GeostaticState {
+    real p{0};
+    SymTensor3 s{};
+};
+AMALGAM_HD_INLINE GeostaticState geostaticState(real q, real k0, const Vec3& g_unit) {
+    return GeostaticState{q * (1 + 2 * k0) / 3, symScale(-q * (1 - k0), deviator(symOuter(g_unit, g_unit)))};
 }
 
 } // namespace solid
