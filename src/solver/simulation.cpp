@@ -202,18 +202,7 @@ void Simulation::accumulateStep(const StepMarks& m) {
     const DomainStats& d = dom_->stats();
     const double wall = now() - m.wall, comm = d.time + t_.reduce - m.comm;
     step_time_ += wall;
-    // the step times in blocks of walls_stride_ steps; at 65536 blocks, pairs merge (bounded memory)
-    if (walls_in_block_ == 0) step_walls_.push_back(0);
-    step_walls_.back() += wall;
-    if (++walls_in_block_ == walls_stride_) {
-        walls_in_block_ = 0;
-        if (step_walls_.size() == 65536) {
-            for (std::size_t k = 0; k < step_walls_.size() / 2; ++k)
-                step_walls_[k] = step_walls_[2 * k] + step_walls_[2 * k + 1];
-            step_walls_.resize(step_walls_.size() / 2);
-            walls_stride_ *= 2;
-        }
-    }
+    step_walls_.add(wall);
     step_comm_ += comm;
     cost_compute_ += wall - comm;
     ++cost_steps_;
@@ -895,13 +884,8 @@ ParallelSummary Simulation::parallelSummary() const {
     s.rebalances = dom_->stats().rebalances;
     s.step_seconds = comm_.max(step_time_) / steps;
     // the second half of this run's steps: past the start-up (first cost fit, rebalance)
-    // (the second half of the blocks: exactly the second half of the steps until blocks merge)
-    const std::size_t nb = step_walls_.size(), half = nb / 2;
-    double late = 0;
-    for (std::size_t k = half; k < nb; ++k) late += step_walls_[k];
-    const long partial = walls_in_block_ > 0 ? walls_in_block_ : walls_stride_;
-    const long late_steps = nb > half ? static_cast<long>(nb - half - 1) * walls_stride_ + partial : 0;
-    s.late_step_seconds = late_steps > 0 ? comm_.max(late) / static_cast<double>(late_steps) : s.step_seconds;
+    const StepTimeLog::Window late = step_walls_.late();
+    s.late_step_seconds = late.steps > 0 ? comm_.max(late.seconds) / static_cast<double>(late.steps) : s.step_seconds;
     return s;
 }
 

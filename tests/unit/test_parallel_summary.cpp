@@ -1,9 +1,11 @@
 // SPDX-License-Identifier: BSD-3-Clause
-// The run summary's step times: the all-steps mean and the "late" mean over the second half
-// of the steps (past the start-up) are consistent with each other on a short run.
+// The run summary's step times: the log behind the "late" mean (the second half of the steps,
+// past the start-up) against sums worked by hand, before and after its blocks merge; and the
+// all-steps and late means of a short run consistent with each other.
 #include <amalgam/comm/communicator.hpp>
 #include <amalgam/deck/deck.hpp>
 #include <amalgam/solver/simulation.hpp>
+#include <amalgam/solver/step_time_log.hpp>
 
 #include "pool_deck.hpp"
 
@@ -29,4 +31,42 @@ TEST_CASE("the late step time covers the second half of the steps", "[core]") {
     const double total = ps.step_seconds * steps, late_total = ps.late_step_seconds * (steps - steps / 2);
     CHECK(late_total <= total * (1 + 1e-12));
     CHECK(late_total > 0);
+}
+
+TEST_CASE("the step time log's late window is the second half of the steps", "[core]") {
+    // step k takes k seconds, so a window's sum names the steps in it
+    StepTimeLog none;
+    CHECK(none.late().steps == 0);
+    CHECK(none.late().seconds == 0);
+    StepTimeLog log;
+    for (int k = 1; k <= 9; ++k) log.add(k);
+    // no merging: steps 5 ... 9 (nine blocks, the late half from block 4 on)
+    CHECK(log.late().steps == 5);
+    CHECK(log.late().seconds == 35);
+    log.add(10);
+    CHECK(log.late().steps == 5); // steps 6 ... 10
+    CHECK(log.late().seconds == 40);
+    // at most 4 blocks: after step 4 the blocks [1][2][3][4] merge to [3][7] (stride 2); after
+    // step 8, [3][7][11][15] to [10][26] (stride 4); step 9 opens a block: [10][26][9]
+    StepTimeLog small(4);
+    for (int k = 1; k <= 9; ++k) {
+        small.add(k);
+        if (k == 4) CHECK(small.stride() == 2);
+    }
+    CHECK(small.stride() == 4);
+    CHECK(small.blocks() == 3);
+    CHECK(small.late().steps == 5); // steps 5 ... 9, still exact here
+    CHECK(small.late().seconds == 35);
+    for (int k = 10; k <= 12; ++k) small.add(k); // [10][26][42]: the late window is steps 5 ... 12
+    CHECK(small.late().steps == 8);
+    CHECK(small.late().seconds == 5 + 6 + 7 + 8 + 9 + 10 + 11 + 12);
+    // bounded: a long run keeps at most 4 blocks
+    for (int k = 13; k <= 1000; ++k) small.add(k);
+    CHECK(small.blocks() <= 4);
+    const StepTimeLog::Window w = small.late();
+    CHECK(w.steps >= 1000 / 2 - small.stride()); // within a block of the second half
+    CHECK(w.steps <= 1000 / 2 + small.stride());
+    // the window is a contiguous tail: its sum is that of steps 1001 - w.steps ... 1000
+    const long first = 1001 - w.steps;
+    CHECK(w.seconds == Approx(0.5 * double(first + 1000) * double(w.steps)).epsilon(1e-15));
 }

@@ -25,6 +25,7 @@
 #include <amalgam/particles/particles.hpp>
 #include <amalgam/solver/run_state.hpp>
 #include <amalgam/solver/solid_stages.hpp>
+#include <amalgam/solver/step_time_log.hpp>
 
 #include <array>
 #include <memory>
@@ -219,10 +220,7 @@ private:
     real skin_{0}, skin_used_{0};
     double max_disp_{0};
     double step_time_{0}, step_comm_{0}, step_refresh_{0}, step_bytes_{0}, step_rbytes_{0};
-    //! Wall time of this run's steps in blocks of walls_stride_ steps (ParallelSummary's late
-    //! figure); the last block holds walls_in_block_ steps (0: full).
-    std::vector<double> step_walls_;
-    long walls_stride_{1}, walls_in_block_{0};
+    StepTimeLog step_walls_; //!< wall time of this run's steps (ParallelSummary's late figure)
     long redistributions_{0};
     std::array<double, 4> kind_weight_{};       //!< the decomposition's weights (parallel.wall_cost, then fitted)
     double cost_compute_{0};                    //!< this rank's compute seconds (step minus communication) since the last fit
