@@ -53,14 +53,20 @@ target_compile_definitions(amalgam_gpu_mpi_tests PRIVATE AMALGAM_MPI_TESTS_NEED_
   AMALGAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" AMALGAM_BINARY_DIR="${CMAKE_BINARY_DIR}")
 target_compile_options(amalgam_gpu_mpi_tests PRIVATE -Wall -Wextra)
 foreach(n ${AMALGAM_MPI_TEST_RANKS})
+  # as in tests/mpi.cmake: on one rank the [invariance] cases would only repeat the run
+  set(_filter "[mpi][gpu][AREA]")
+  if(n EQUAL 1)
+    set(_filter "[mpi][gpu][AREA]~[invariance]")
+  endif()
   foreach(area fluid solid)
     set(_name gpu.mpi.${area}.np${n})
+    string(REPLACE "AREA" "${area}" _spec "${_filter}")
     add_test(NAME ${_name}
       COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${n} --oversubscribe ${MPIEXEC_PREFLAGS}
-              $<TARGET_FILE:amalgam_gpu_mpi_tests> ${MPIEXEC_POSTFLAGS} "[mpi][gpu][${area}]" --durations yes
+              $<TARGET_FILE:amalgam_gpu_mpi_tests> ${MPIEXEC_POSTFLAGS} "${_spec}" --durations yes
       WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
     set_tests_properties(${_name} PROPERTIES LABELS "gpu;mpi;${area}" PROCESSORS ${n} TIMEOUT 900
-      RESOURCE_LOCK gpu SKIP_RETURN_CODE 77)
+      RESOURCE_LOCK gpu SKIP_RETURN_CODE 77 SKIP_REGULAR_EXPRESSION "No test cases matched")
     set_property(TEST ${_name} APPEND PROPERTY ENVIRONMENT
       "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMP_NUM_THREADS=1;HDF5_USE_FILE_LOCKING=FALSE")
   endforeach()

@@ -1,6 +1,6 @@
 # MPI tests: one Catch2 binary (tests/mpi/*.cpp, its own main), run at each rank count of
 # AMALGAM_MPI_TEST_RANKS (1;2;4) under mpiexec with --oversubscribe (the dev box has 2 cores).
-# ctest names: mpi.np<N>; labels mpi and the area of the suite (domain decomposition: core,
+# ctest names: mpi.<area>.np<N>; labels mpi and the area of the suite (domain decomposition: core,
 # plus the fluid, io, deck and solid cases it holds). PROCESSORS N keeps `ctest -j` from piling
 # rank counts on the cores; one OpenMP thread per rank.
 file(GLOB AMALGAM_MPI_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mpi/*.cpp)
@@ -11,11 +11,18 @@ if(AMALGAM_MPI_TEST_SOURCES)
     AMALGAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" AMALGAM_BINARY_DIR="${CMAKE_BINARY_DIR}")
 
   foreach(n ${AMALGAM_MPI_TEST_RANKS})
+    # the [invariance] cases compare a run on all ranks with one on rank 0 alone: on one rank
+    # that only repeats the run, so they are left out there
+    set(_filter "[mpi][AREA]")
+    if(n EQUAL 1)
+      set(_filter "[mpi][AREA]~[invariance]")
+    endif()
     foreach(area core fluid io deck solid)
       set(_name mpi.${area}.np${n})
+      string(REPLACE "AREA" "${area}" _spec "${_filter}")
       add_test(NAME ${_name}
         COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${n} --oversubscribe ${MPIEXEC_PREFLAGS}
-                $<TARGET_FILE:amalgam_mpi_tests> ${MPIEXEC_POSTFLAGS} "[mpi][${area}]" --durations yes
+                $<TARGET_FILE:amalgam_mpi_tests> ${MPIEXEC_POSTFLAGS} "${_spec}" --durations yes
         WORKING_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
       set_tests_properties(${_name} PROPERTIES LABELS "mpi;${area}" PROCESSORS ${n} TIMEOUT 900
         SKIP_REGULAR_EXPRESSION "No test cases matched")

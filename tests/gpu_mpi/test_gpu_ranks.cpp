@@ -64,12 +64,12 @@ void compareRanks(const Config& cfg, double t, const char* name) {
 
 } // namespace
 
-TEST_CASE("GPU on several ranks: the 2D dam break is bitwise the one-rank GPU run", "[mpi][gpu][fluid]") {
+TEST_CASE("GPU on several ranks: the 2D dam break is bitwise the one-rank GPU run", "[mpi][gpu][fluid][invariance]") {
     const Config cfg = loadCase("01_dambreak_2d/dambreak_2d.yaml", "gpu_ranks_2d", {"sph.dx=0.02"});
     compareRanks(cfg, 0.4, "2d dam break dx=0.02");
 }
 
-TEST_CASE("GPU on several ranks: the SPHERIC 3D dam break is bitwise the one-rank GPU run", "[mpi][gpu][fluid]") {
+TEST_CASE("GPU on several ranks: the SPHERIC 3D dam break is bitwise the one-rank GPU run", "[mpi][gpu][fluid][invariance]") {
     // the deck's 0.08 m walls are one kernel support at its dx = 0.02 but half of one at 0.04,
     // where water leaks through the far wall after 0.13 s (on the CPU too): 4 layers here
     const Config cfg = loadCase("03_dambreak_3d_spheric/dambreak_3d.yaml", "gpu_ranks_3d",
@@ -77,7 +77,7 @@ TEST_CASE("GPU on several ranks: the SPHERIC 3D dam break is bitwise the one-ran
     compareRanks(cfg, 0.25, "spheric dx=0.04");
 }
 
-TEST_CASE("GPU on several ranks: the packed force pass (gpu.loop) is bitwise its one-rank run", "[mpi][gpu][fluid]") {
+TEST_CASE("GPU on several ranks: the packed force pass (gpu.loop) is bitwise its one-rank run", "[mpi][gpu][fluid][invariance]") {
     // the interleaved copies cover the ghost slots too (packed after the ghost refresh)
     std::vector<std::string> o = gputest::sphericOverrides(0.04, 4);
     o.push_back("gpu.loop=packed");
@@ -85,13 +85,13 @@ TEST_CASE("GPU on several ranks: the packed force pass (gpu.loop) is bitwise its
                  "spheric dx=0.04, packed");
 }
 
-TEST_CASE("GPU on several ranks with density summation matches one rank", "[mpi][gpu][fluid]") {
+TEST_CASE("GPU on several ranks with density summation matches one rank", "[mpi][gpu][fluid][invariance]") {
     const Config cfg = loadCase("01_dambreak_2d/dambreak_2d.yaml", "gpu_ranks_2d_sum",
                                 {"sph.dx=0.02", "sph.density=summation"});
     compareRanks(cfg, 0.2, "2d dam break, summation");
 }
 
-TEST_CASE("GPU on several ranks: a yielding sand column is bitwise the one-rank GPU run", "[mpi][gpu][solid]") {
+TEST_CASE("GPU on several ranks: a yielding sand column is bitwise the one-rank GPU run", "[mpi][gpu][solid][invariance]") {
     // inputs/13 a = 0.9 at r0/dx = 10 on a small floor (as tests/gpu/test_gpu_solid.cpp): the
     // stress group (s, R, B) goes through the device halo too
     const Config cfg = loadCase("13_sand_column_3d/sand_column_a09.yaml", "gpu_ranks_column",
@@ -101,7 +101,7 @@ TEST_CASE("GPU on several ranks: a yielding sand column is bitwise the one-rank 
 }
 
 
-TEST_CASE("GPU with periodic axes: the shear box on several ranks is bitwise one rank", "[mpi][gpu][fluid]") {
+TEST_CASE("GPU with periodic axes: the shear box on several ranks is bitwise one rank", "[mpi][gpu][fluid][invariance]") {
     // periodic images are ghosts on one rank as on many: shifted in the device pack, the
     // rank's own images copied on the device
     compareRanks(loadText(periodicShearDeck(), "gpu_ranks_shear"), 0.1, "periodic shear 3d");

@@ -49,7 +49,7 @@ RunResult runSerial(const Config& cfg, double t) {
 
 } // namespace
 
-TEST_CASE("2D dam break: the same particles, bitwise, on any number of ranks", "[mpi][fluid]") {
+TEST_CASE("2D dam break: the same particles, bitwise, on any number of ranks", "[mpi][fluid][invariance]") {
     // dx 0.05 (1086 particles), to t = 0.3 s: about 1200 steps, the surge runs 1.2 m along the bed
     const Config cfg = loadCase("01_dambreak_2d/dambreak_2d.yaml", "invariance_dambreak_2d", {"sph.dx=0.05"});
     const double t = 0.3;
@@ -69,7 +69,7 @@ TEST_CASE("2D dam break: the same particles, bitwise, on any number of ranks", "
 }
 
 TEST_CASE("3D periodic shear: the same particles, bitwise, while they cross subdomains many times",
-          "[mpi][fluid]") {
+          "[mpi][fluid][invariance]") {
     // 16^3 = 4096 particles in a fully periodic box; the two halves slide past each other at
     // +-2 m/s (and drift in y, z), so the shear layer rolls up and particles cross the
     // subdomains (and the periodic faces) again and again

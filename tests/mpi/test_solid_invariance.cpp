@@ -61,13 +61,13 @@ void checkInvariant(const Config& cfg, double t) {
 
 } // namespace
 
-TEST_CASE("2D soil bank failing on walls: bitwise the same on any number of ranks", "[mpi][solid]") {
+TEST_CASE("2D soil bank failing on walls: bitwise the same on any number of ranks", "[mpi][solid][invariance]") {
     const Config cfg = loadCase("14_landslide_2d/landslide_2d.yaml", "invariance_landslide_2d", {});
     checkInvariant(cfg, 0.1);
 }
 
 TEST_CASE("3D sand column on a floor, from the geostatic start: bitwise the same on any number of ranks",
-          "[mpi][solid]") {
+          "[mpi][solid][invariance]") {
     // the geostatic start (bodies[0].hydrostatic) sets each particle's stress from its depth
     // on whichever rank builds it
     const Config cfg = loadCase("13_sand_column_3d/sand_column_a09.yaml", "invariance_sand_column_3d",

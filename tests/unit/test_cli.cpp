@@ -101,8 +101,11 @@ TEST_CASE("command-line errors give exit code 2 and the usage", "[deck][cli]") {
     // --device cuda: runs on a GPU where there is one, else a clear error before any work
     r = runAmalgam(kDam + kCoarse + " --set time.end=0.01 --device cuda --set output.dir=devcuda", "devcuda");
     INFO(r.out);
-    if (r.code == 0) CHECK(r.out.find("running on") != std::string::npos);
-    else {
+    if (r.code == 0) {
+        // "amalgam: running on <the GPU's name>", never the CPU fallback of --device auto
+        CHECK(r.out.find("amalgam: running on ") != std::string::npos);
+        CHECK(r.out.find("running on the CPU") == std::string::npos);
+    } else {
         CHECK(r.code == 2);
         CHECK(r.out.find("--device cuda: no CUDA device") != std::string::npos);
     }

@@ -7,6 +7,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -90,6 +91,7 @@ void requireSameConfig(const Config& a, const Config& b) {
     REQUIRE(a.domain.dim == b.domain.dim);
     requireSameVec(a.domain.lower, b.domain.lower);
     requireSameVec(a.domain.upper, b.domain.upper);
+    REQUIRE(a.domain.periodic == b.domain.periodic);
     requireSameVec(a.gravity, b.gravity);
     REQUIRE(a.materials.size() == b.materials.size());
     for (std::size_t i = 0; i < a.materials.size(); ++i) {
@@ -111,6 +113,7 @@ void requireSameConfig(const Config& a, const Config& b) {
         REQUIRE(sa.tension_cracking == sb.tension_cracking);
         REQUIRE(sa.stress_scaling == sb.stress_scaling);
         REQUIRE(sa.kernel_correction == sb.kernel_correction);
+        REQUIRE(sa.wall_friction_angle == sb.wall_friction_angle);
     }
     REQUIRE(a.bodies.size() == b.bodies.size());
     for (std::size_t i = 0; i < a.bodies.size(); ++i) {
@@ -153,6 +156,13 @@ void requireSameConfig(const Config& a, const Config& b) {
     REQUIRE(a.checks.max_density_deviation == b.checks.max_density_deviation);
     REQUIRE(a.checks.min_dt_ratio == b.checks.min_dt_ratio);
     REQUIRE(a.checks.min_time_step == b.checks.min_time_step);
+    REQUIRE(a.checks.thin_walls == b.checks.thin_walls);
+    REQUIRE(a.checks.gpu_backup_interval == b.checks.gpu_backup_interval);
+    REQUIRE(a.parallel.rebalance_factor == b.parallel.rebalance_factor);
+    REQUIRE(a.parallel.wall_cost == b.parallel.wall_cost);
+    REQUIRE(a.parallel.measure_cost == b.parallel.measure_cost);
+    REQUIRE(a.gpu.loop == b.gpu.loop);
+    REQUIRE(a.gpu.fast_math == b.gpu.fast_math);
 }
 
 //! Key paths of a YAML tree in the pattern form of deckKeyPaths().
@@ -258,7 +268,7 @@ TEST_CASE("deck: a minimal deck loads with its values and the Config defaults", 
 
 TEST_CASE("deck: a full 3D deck with every shape kind and materials in document order", "[deck]") {
     const std::string deck = R"(
-domain: {dim: 3, lower: [0, 0, 0], upper: [2, 2, 2]}
+domain: {dim: 3, lower: [0, 0, 0], upper: [2, 2, 2], periodic: [true, false, false]}
 gravity: [0, 0, -9.81]
 materials:
   oil: {rest_density: 900, sound_speed: 30, viscosity: 0.05, gamma: 1.4}
@@ -285,10 +295,13 @@ time: {end: 2, output_interval: 2, cfl: {acoustic: 0.5, force: 1, viscous: 0.3},
 output: {dir: out/run1, prefix: drop, fields: [m, a, drho], precision: float64}
 checkpoint: {interval: 0.25, wall_interval: 3600, keep_previous: false}
 run: {wall_limit: 86400, stop_file: HALT, progress_interval: 0}
-checks: {max_density_deviation: 0.1, min_dt_ratio: 0}
+checks: {max_density_deviation: 0.1, min_dt_ratio: 0, thin_walls: off, gpu_backup_interval: 50}
+parallel: {rebalance_factor: 1.3, wall_cost: 0.2, measure_cost: false}
+gpu: {loop: packed, fast_math: true}
 )";
     const Config c = loadDeckFromString(deck, "full.yaml");
     CHECK(c.domain.dim == 3);
+    CHECK(c.domain.periodic == std::array<bool, 3>{true, false, false});
     CHECK(c.gravity.z == real(-9.81));
     REQUIRE(c.materials.size() == 2);
     CHECK(c.materials[0].name == "oil");
@@ -339,6 +352,13 @@ checks: {max_density_deviation: 0.1, min_dt_ratio: 0}
     CHECK(c.run.progress_interval == 0);
     CHECK(c.checks.max_density_deviation == real(0.1));
     CHECK(c.checks.min_dt_ratio == 0);
+    CHECK(c.checks.thin_walls == ChecksConfig::ThinWalls::Off);
+    CHECK(c.checks.gpu_backup_interval == 50);
+    CHECK(c.parallel.rebalance_factor == real(1.3));
+    CHECK(c.parallel.wall_cost == real(0.2));
+    CHECK_FALSE(c.parallel.measure_cost);
+    CHECK(c.gpu.loop == GpuConfig::Loop::Packed);
+    CHECK(c.gpu.fast_math);
 
     SECTION("and its resolved deck loads back to the same Config") {
         const Config again = loadDeckFromString(c.resolved_yaml, "resolved.yaml");
@@ -737,7 +757,7 @@ TEST_CASE("deck: every key the reader knows is in the reference deck, and its sh
 }
 
 TEST_CASE("deck: solid materials, presets, fixed bodies and the stiffness limit", "[deck][solid]") {
-    const std::string solid_mat = "  jelly:\n    rest_density: 1100\n    solid: {preset: dry_sand_30, cohesion: 50}\n";
+    const std::string solid_mat = "  jelly:\n    rest_density: 1100\n    solid: {preset: dry_sand_30, cohesion: 50, wall_friction_angle: 25}\n";
     const std::string base = with("materials:\n", "materials:\n" + solid_mat);
     const Config c = loadDeckFromString(base, "deck.yaml", {"bodies[0].kind=solid", "bodies[0].material=jelly"});
     REQUIRE(c.materials.size() == 2);
@@ -745,6 +765,7 @@ TEST_CASE("deck: solid materials, presets, fixed bodies and the stiffness limit"
     CHECK(m.solid.preset == "dry_sand_30");
     CHECK(m.solid.friction_angle == Approx(30).epsilon(sizeof(real) == 8 ? 1e-12 : 1e-6)); // from the preset
     CHECK(m.solid.cohesion == real(50));                         // explicit key wins
+    CHECK(m.solid.wall_friction_angle == real(25));
     CHECK(m.solid.tension_cracking);
     CHECK(m.solid.stress_scaling);
     // sound speed defaults to the bulk wave speed sqrt(K / rho0)

@@ -42,7 +42,7 @@ TEST_CASE("hydrostatic tank at rest: p = rho g (H - y) in the bulk", "[fluid][hy
     const double err_l2 = std::sqrt(err2 / std::max<std::size_t>(nb, 1));
     const double ek_norm = ek / (rho0 * g * H * H * H);
     record("hydrostatic_2d", "Linf(p-rho g(H-y))/(rho g H) bulk", err_max, 0.02, p.n_owned, sim.state().step, secs);
-    record("hydrostatic_2d", "L2(p-rho g(H-y))/(rho g H) bulk", err_l2, 0.02, p.n_owned, sim.state().step, secs);
+    record("hydrostatic_2d", "L2(p-rho g(H-y))/(rho g H) bulk", err_l2, 0, p.n_owned, sim.state().step, secs);
     record("hydrostatic_2d", "kinetic energy/(rho g H^3)", ek_norm, 1e-4, p.n_owned, sim.state().step, secs);
     CHECK(nb > nfluid / 2);
     CHECK(outside == 0);      // no wall penetration
@@ -80,7 +80,7 @@ TEST_CASE("2D dam break surge front against Martin & Moyce (1952)", "[fluid][dam
     const double rms = std::sqrt(sum2 / ref.size());
     record("dambreak_2d_martin_moyce", "relative RMS of Z (T<=3)", rms, 0.10, sim.particles().n_owned,
            sim.state().step, secs);
-    record("dambreak_2d_martin_moyce", "max relative deviation of Z (T<=3)", maxrel, 1.0, sim.particles().n_owned,
+    record("dambreak_2d_martin_moyce", "max relative deviation of Z (T<=3)", maxrel, 0, sim.particles().n_owned,
            sim.state().step, secs);
     CHECK(rms <= 0.10);
 }

@@ -26,7 +26,9 @@ inline double wallSeconds() {
 }
 
 //! Appends one line to the record and prints it: case, metric name and value, limit,
-//! particles, steps, wall seconds, precision.
+//! particles, steps, wall seconds, precision. `limit` is the gate the test asserts on this very
+//! value; 0 for a figure that is only reported (written as an empty limit, printed
+//! "reported").
 inline void record(const std::string& name, const std::string& metric, double value, double limit,
                    std::size_t particles, long steps, double seconds) {
     const std::string file = std::string(AMALGAM_BINARY_DIR) + "/tests/validation_record.csv";
@@ -34,10 +36,13 @@ inline void record(const std::string& name, const std::string& metric, double va
     std::ofstream f(file, std::ios::app);
     if (fresh) f << "case,metric,value,limit,particles,steps,wall_s,precision,device\n";
     const char* prec = sizeof(real) == 8 ? "fp64" : "fp32";
-    f << name << "," << metric << "," << value << "," << limit << "," << particles << "," << steps << ","
-      << seconds << "," << prec << ",cpu\n";
-    std::printf("VALIDATION %s: %s = %.4g (limit %.4g), %zu particles, %ld steps, %.1f s wall, %s\n", name.c_str(),
-                metric.c_str(), value, limit, particles, steps, seconds, prec);
+    f << name << "," << metric << "," << value << ",";
+    if (limit != 0) f << limit;
+    f << "," << particles << "," << steps << "," << seconds << "," << prec << ",cpu\n";
+    char gate[48] = "reported";
+    if (limit != 0) std::snprintf(gate, sizeof gate, "limit %.4g", limit);
+    std::printf("VALIDATION %s: %s = %.4g (%s), %zu particles, %ld steps, %.1f s wall, %s\n", name.c_str(),
+                metric.c_str(), value, gate, particles, steps, seconds, prec);
 }
 
 } // namespace amalgam::validation
