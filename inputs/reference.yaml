@@ -77,7 +77,8 @@ materials:               # name -> properties. Required: at least one. Names: le
 
 bodies:                  # the scene: a list of bodies, sampled on a lattice of spacing sph.dx at
                          # domain.lower + (i + 1/2) dx. Where bodies overlap, the earlier one in this
-                         # list takes the particle. Required: at least one body of kind fluid.
+                         # list takes the particle. Required: at least one body of kind fluid or
+                         # solid.
   - name: water          # label [text]. Default "body<i>" (i = position in the list). Unique
     kind: fluid          # fluid | boundary | solid. Default fluid. Boundary particles form fixed walls;
                          # a solid body needs a material with a `solid` section
@@ -198,8 +199,10 @@ run:                     # run control
   progress_interval: 2   # wall-clock seconds between progress lines. Default 2. >= 0
 
 parallel:                # MPI domain decomposition (one box per rank, recursive coordinate bisection)
-  rebalance_factor: 1.1  # recompute the boxes when the largest rank owns more than this times the
-                         # mean number of particles per rank. Default 1.1. >= 1
+  rebalance_factor: 1.1  # recompute the boxes when the largest rank's load exceeds this times the
+                         # mean load per rank; the load is the particle count weighted by kind (wall
+                         # particles by wall_cost, or by the measured costs with measure_cost).
+                         # Default 1.1. >= 1
   wall_cost: 0.15        # work of a wall particle relative to a fluid one, which the boxes balance
                          # (measured 0.06-0.2: lower it when wall-heavy ranks wait for the others).
                          # Default 0.15. Allowed: (0, 10]

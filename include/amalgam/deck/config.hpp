@@ -108,8 +108,8 @@ struct RunConfig {
 };
 
 struct ParallelConfig {
-    //! parallel.rebalance_factor: recompute the decomposition when max/mean owned particles
-    //! per rank exceeds this (>= 1)
+    //! parallel.rebalance_factor: recompute the decomposition when the max/mean load per rank
+    //! (owned particles weighted by kind: wall_cost, or the measured costs) exceeds this (>= 1)
     real rebalance_factor{1.1};
     //! parallel.wall_cost: the work of one wall (boundary) particle relative to a fluid one, for
     //! the bisection and the rebalance test (a wall particle runs one neighbour loop that reads
