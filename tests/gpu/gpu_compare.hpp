@@ -47,13 +47,19 @@ inline double stageTol(bool fast = false) {
     return fast ? 1e-2 : 1e-4;
 }
 
-//! Bound after `steps` whole steps: the stage bound times the step count, since every step adds
-//! its roundings to the state and the next steps carry them on. Double: 1e-10 after 100 steps
-//! (measured up to 9e-12: the stress rate of the yielding sand column).
-inline double stepTol(int steps, bool fast = false) { return stageTol(fast) * std::max(1, steps); }
+//! Bound after `steps` whole steps: the stage bound times the step count (every step adds its
+//! roundings to the state and the next steps carry them on), at most kStepCap. Double: 1e-10
+//! after 100 steps (measured up to 9e-12: the stress rate of the yielding sand column). Single:
+//! at most 1e-2, so that the fast-math bound (1e-2 per stage) does not grow past what a wrong
+//! step would give; measured after 100 steps on an H100: v up to 1.6e-3 of max|v| (the yielding
+//! sand column), rho up to 1.3e-5, x up to 1.9e-4 dx.
+constexpr double kStepCap = AMALGAM_DOUBLE_PRECISION ? 1e-8 : 1e-2;
+inline double stepTol(int steps, bool fast = false) {
+    return std::min(kStepCap, stageTol(fast) * std::max(1, steps));
+}
 
-//! In single precision only positions and velocities are held to stepTol after more than one
-//! step (or after any step with fast_math): pressure, rates and stress are differences of
+//! In single precision beyond one step (or after any step with fast_math) positions,
+//! velocities and densities are held to stepTol; pressure, rates and stress are differences of
 //! nearly equal single-precision numbers, and a yielding particle within rounding of the cone
 //! switches branch in one run and not in the other (measured after 100 steps of the sand
 //! column: 0.3 of max|ds|). They are reported, not asserted.
@@ -220,6 +226,16 @@ inline void checkDiff(const std::string& ctx, const Diff& d, double tol, bool as
     INFO(ctx << " " << d.what << ": rel " << d.rel() << " (max|d| " << d.max_abs << ", max|ref| " << d.ref << ")");
     CHECK(d.count > 0);
     CHECK(d.rel() <= tol);
+}
+
+//! Positions after whole steps, held to `tol` in units of the particle spacing dx (relative to
+//! max|x| the bound would be loose: the walls far from the origin set max|x|, while the fluid
+//! moves a small part of dx in the first steps).
+inline void checkPositions(const std::string& ctx, const Particles& g, const Particles& c, double tol, real dx) {
+    Diff d = diffVector("x", g, c, &Particles::x, &Particles::y, &Particles::z);
+    d.what = "x/dx";
+    d.ref = double(dx);
+    checkDiff(ctx, d, tol);
 }
 
 //! `steps` device steps: the first with `dt` (<= 0: the device's computeTimeStep), each next one

@@ -48,16 +48,14 @@ std::unique_ptr<Simulation> makeSim(const Config& cfg) {
 
 bool sameBits(const void* a, const void* b, std::size_t bytes) { return std::memcmp(a, b, bytes) == 0; }
 
-// Compare everything `steps` whole steps produce (stepTol; in single precision beyond one step
-// only x and v are asserted, the rest reported: see stateOnly).
+// Compare everything `steps` whole steps produce (stepTol; x in units of dx; in single precision
+// beyond one step only x, v and rho are asserted, the rest reported: see stateOnly).
 void compareState(const std::string& ctx, const Particles& g, const Particles& c, int steps, bool fast, real dx) {
     const double tol = stepTol(steps, fast);
     const bool all = !stateOnly(steps, fast);
-    const Diff dxp = diffVector("x", g, c, &Particles::x, &Particles::y, &Particles::z);
-    checkDiff(ctx, dxp, tol);
-    std::printf("GPUCMP %-44s x in units of dx: max|d|/dx = %.3e\n", ctx.c_str(), dxp.max_abs / dx);
+    checkPositions(ctx, g, c, tol, dx);
     checkDiff(ctx, diffVector("v", g, c, &Particles::vx, &Particles::vy, &Particles::vz, Only::Fluid), tol);
-    checkDiff(ctx, diffScalar("rho", g, c, &Particles::rho), tol, all);
+    checkDiff(ctx, diffScalar("rho", g, c, &Particles::rho), tol);
     checkDiff(ctx, diffScalar("p", g, c, &Particles::p), tol, all);
     checkDiff(ctx, diffVector("a", g, c, &Particles::ax, &Particles::ay, &Particles::az, Only::Fluid), tol, all);
     checkDiff(ctx, diffScalar("drho", g, c, &Particles::drho, Only::Fluid), tol, all);
