@@ -29,6 +29,16 @@ function(amalgam_register_areas target kind)
 endfunction()
 amalgam_register_areas(amalgam_unit_tests unit core deck io fluid solid stability)
 
+# The Catch2 test spec of an MPI ctest entry at n ranks: `tags`, and on one rank without the
+# [invariance] cases (they compare a run on all ranks with one on rank 0 alone, which on one
+# rank only repeats the run). Used by tests/mpi.cmake and tests/gpu.cmake.
+function(amalgam_rank_spec out tags n)
+  if(n EQUAL 1)
+    string(APPEND tags "~[invariance]")
+  endif()
+  set(${out} "${tags}" PARENT_SCOPE)
+endfunction()
+
 # Validation: whole runs of the decks in inputs/, against references (minutes).
 file(GLOB AMALGAM_VALIDATION_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/validation/*.cpp)
 add_executable(amalgam_validation ${AMALGAM_VALIDATION_TESTS} ${CMAKE_CURRENT_SOURCE_DIR}/main_serial.cpp)

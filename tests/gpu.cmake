@@ -53,14 +53,9 @@ target_compile_definitions(amalgam_gpu_mpi_tests PRIVATE AMALGAM_MPI_TESTS_NEED_
   AMALGAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" AMALGAM_BINARY_DIR="${CMAKE_BINARY_DIR}")
 target_compile_options(amalgam_gpu_mpi_tests PRIVATE -Wall -Wextra)
 foreach(n ${AMALGAM_MPI_TEST_RANKS})
-  # as in tests/mpi.cmake: on one rank the [invariance] cases would only repeat the run
-  set(_filter "[mpi][gpu][AREA]")
-  if(n EQUAL 1)
-    set(_filter "[mpi][gpu][AREA]~[invariance]")
-  endif()
   foreach(area fluid solid)
     set(_name gpu.mpi.${area}.np${n})
-    string(REPLACE "AREA" "${area}" _spec "${_filter}")
+    amalgam_rank_spec(_spec "[mpi][gpu][${area}]" ${n})
     add_test(NAME ${_name}
       COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${n} --oversubscribe ${MPIEXEC_PREFLAGS}
               $<TARGET_FILE:amalgam_gpu_mpi_tests> ${MPIEXEC_POSTFLAGS} "${_spec}" --durations yes

@@ -11,15 +11,9 @@ if(AMALGAM_MPI_TEST_SOURCES)
     AMALGAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" AMALGAM_BINARY_DIR="${CMAKE_BINARY_DIR}")
 
   foreach(n ${AMALGAM_MPI_TEST_RANKS})
-    # the [invariance] cases compare a run on all ranks with one on rank 0 alone: on one rank
-    # that only repeats the run, so they are left out there
-    set(_filter "[mpi][AREA]")
-    if(n EQUAL 1)
-      set(_filter "[mpi][AREA]~[invariance]")
-    endif()
     foreach(area core fluid io deck solid)
       set(_name mpi.${area}.np${n})
-      string(REPLACE "AREA" "${area}" _spec "${_filter}")
+      amalgam_rank_spec(_spec "[mpi][${area}]" ${n})
       add_test(NAME ${_name}
         COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${n} --oversubscribe ${MPIEXEC_PREFLAGS}
                 $<TARGET_FILE:amalgam_mpi_tests> ${MPIEXEC_POSTFLAGS} "${_spec}" --durations yes

@@ -49,7 +49,8 @@ inline double stageTol(bool fast = false) {
 
 //! Bound after `steps` whole steps: the stage bound times the step count (every step adds its
 //! roundings to the state and the next steps carry them on), at most kStepCap. Double: 1e-10
-//! after 100 steps (measured up to 9e-12: the stress rate of the yielding sand column). Single:
+//! after 100 steps (measured up to 9e-12: the stress rate of the yielding sand column); the cap
+//! 1e-8 binds only past 10^4 steps. Single:
 //! at most 1e-2, so that the fast-math bound (1e-2 per stage) does not grow past what a wrong
 //! step would give; measured after 100 steps on an H100: v up to 1.6e-3 of max|v| (the yielding
 //! sand column), rho up to 1.3e-5, x up to 1.9e-4 dx.
