@@ -20,10 +20,11 @@
 //! field, so device slot k is entry k of the CPU's (cell, id) index (CellList::index): every
 //! neighbour sum visits the same neighbours in the same order.
 //!
-//! A module adds its GPU stages as the solid did (ARCHITECTURE.md, "Adding the GPU stage of a
-//! new module"): stage bodies in its AMALGAM_HD header, kernels in cuda/<module>_kernels.cuh,
-//! its fields in the device storage (allocated only when the deck enables it, moved by the
-//! rebuild, uploaded and downloaded), its stage calls in enqueueStep() and evaluate().
+//! A module adds its GPU stages as the solid did (docs/architecture/cuda.md, "Adding the GPU
+//! stage of a new module"): stage bodies in its AMALGAM_HD header, kernels in
+//! cuda/<module>_kernels.cuh, its fields in the device storage (allocated only when the deck
+//! enables it, moved by the rebuild, uploaded and downloaded), its stage calls in enqueueStep()
+//! and evaluate().
 //!
 //! Several ranks (each with its own stepper, sharing one GPU or not): upload(p, plan, exchange)
 //! takes the owned particles and their ghosts as DomainComm built them, with the flat ghost
