@@ -1,6 +1,7 @@
 // DomainComm on its own: migration keeps every particle and every field, the halo gives every
 // particle the same neighbour sum as one rank does (with and without periodic boundaries),
-// and a ghost refresh sends exactly the field groups it is asked for.
+// a ghost refresh sends exactly the field groups it is asked for, and the split refresh
+// (beginRefresh / finishRefresh) with isInterior serves the overlap of exchange and interior work.
 #include "mpi_test_util.hpp"
 
 #include <amalgam/comm/communicator.hpp>
@@ -9,6 +10,8 @@
 #include <amalgam/sph/kernel.hpp>
 
 #include <chrono>
+#include <cmath>
+#include <limits>
 #include <random>
 #include <thread>
 
@@ -80,6 +83,17 @@ std::vector<real> densitySum(const Particles& p, const CellList& cl, const Kerne
         rho[i] = r;
     }
     return rho;
+}
+
+//! Decomposition, migration, owned sort, ghost rebuild and index: the halo layout of p.
+void buildHalo(DomainComm& dom, CellList& cl, Particles& p, int dim, const Vec3& lo, const Vec3& hi, real support,
+               real width) {
+    dom.decompose(p);
+    dom.migrate(p);
+    cl.setGeometry(dim, lo, hi, support, 2 * support + width);
+    cl.sortOwned(p);
+    dom.rebuildGhosts(p);
+    cl.index(p);
 }
 
 } // namespace
@@ -166,13 +180,8 @@ TEST_CASE("halo: summation density on many ranks equals one rank's for every par
             auto run = [&](const Communicator& c, int mod, int rem) {
                 Particles p = randomCloud(n, dim, lo, hi, 99u + dim, mod, rem);
                 DomainComm dom(c, options(dim, lo, hi, periodic, width));
-                dom.decompose(p);
-                dom.migrate(p);
                 CellList cl;
-                cl.setGeometry(dim, lo, hi, K.support(), 2 * K.support() + width);
-                cl.sortOwned(p);
-                dom.rebuildGhosts(p);
-                cl.index(p);
+                buildHalo(dom, cl, p, dim, lo, hi, K.support(), width);
                 const std::vector<real> rho = densitySum(p, cl, K);
                 for (std::size_t i = 0; i < p.n_owned; ++i) p.rho[i] = rho[i];
                 return p;
@@ -286,4 +295,68 @@ TEST_CASE("ghost refresh sends only the requested, modified field groups", "[mpi
         }
     }
     MPI_CHECK(rootSays(ok));
+}
+
+TEST_CASE("overlap: interior particles need no ghost, so their sums can run during a split refresh",
+          "[mpi][core]") {
+    Communicator comm;
+    const int dim = 3;
+    const Vec3 lo{0, 0, 0}, hi{1.0, 0.6, 0.5};
+    const Kernel K(KernelType::WendlandC2, dim, real(0.04));
+    const real width = K.support() * real(1.25);
+    for (bool periodic : {false, true}) {
+        Particles p = randomCloud(6000, dim, lo, hi, 17u, comm.size(), comm.rank());
+        DomainComm dom(comm, options(dim, lo, hi, periodic, width));
+        CellList cl;
+        buildHalo(dom, cl, p, dim, lo, hi, K.support(), width);
+        const std::size_t n = p.n_owned, total = p.x.size();
+
+        // isInterior(x, support) holds only where no ghost lies within the support
+        std::vector<char> interior(n);
+        std::size_t n_interior = 0, wrong = 0;
+        const real s2 = K.support() * K.support();
+        for (std::size_t i = 0; i < n; ++i) {
+            interior[i] = dom.isInterior(Vec3{p.x[i], p.y[i], p.z[i]}, K.support()) ? 1 : 0;
+            n_interior += interior[i];
+            if (!interior[i]) continue;
+            for (std::size_t g = n; g < total; ++g) {
+                const real dx = p.x[i] - p.x[g], dy = p.y[i] - p.y[g], dz = p.z[i] - p.z[g];
+                if (dx * dx + dy * dy + dz * dz < s2) ++wrong;
+            }
+        }
+        INFO((periodic ? "periodic" : "walled") << ": " << n_interior << " of " << n << " owned particles interior on rank "
+                                                 << comm.rank() << ", " << wrong << " interior-ghost pairs in reach");
+        MPI_CHECK(wrong == 0u);
+        // the test means something: on one walled rank everything is interior, else some are not
+        if (comm.size() == 1 && !periodic) MPI_CHECK(n_interior == n);
+        else MPI_CHECK(n_interior < n);
+        MPI_CHECK(n_interior > 0u);
+
+        // new owned masses; the ghosts' copies are poisoned until the refresh lands
+        for (std::size_t i = 0; i < n; ++i) p.m[i] = p.m[i] * 2 + 1;
+        for (std::size_t g = n; g < total; ++g) p.m[g] = std::numeric_limits<real>::quiet_NaN();
+        dom.markModified(kGroupMass);
+        dom.beginRefresh(p, kGroupMass);
+        std::vector<real> rho(n, real(-1));
+        auto sumOf = [&](std::size_t i) {
+            real r = p.m[i] * K.W(0);
+            forEachNeighborAt(cl.indexView(), cl.sortedX(), cl.sortedY(), cl.sortedZ(), p.x[i], p.y[i], p.z[i],
+                              static_cast<std::uint32_t>(i), s2,
+                              [&](std::uint32_t j, const Vec3&, real r2) { r += p.m[j] * K.W(std::sqrt(r2)); });
+            return r;
+        };
+        for (std::size_t i = 0; i < n; ++i)
+            if (interior[i]) rho[i] = sumOf(i); // before the ghosts' masses are in
+        dom.finishRefresh(p);
+        bool ghosts_in = true;
+        for (std::size_t g = n; g < total; ++g) ghosts_in = ghosts_in && std::isfinite(p.m[g]);
+        MPI_CHECK(ghosts_in);
+        for (std::size_t i = 0; i < n; ++i)
+            if (!interior[i]) rho[i] = sumOf(i);
+        // the split order gives the bits of a sum over the refreshed halo
+        const std::vector<real> ref = densitySum(p, cl, K);
+        bool same = true;
+        for (std::size_t i = 0; i < n; ++i) same = same && std::isfinite(rho[i]) && rho[i] == ref[i];
+        MPI_CHECK(same);
+    }
 }
