@@ -2,7 +2,7 @@
 //! \file params.hpp
 //! \brief Parameters of the elastoplastic (Drucker-Prager) solid: elastic moduli (eq. 7),
 //! cone constants, switches for the two return mappings, material presets and a stiffness
-//! / time-step check. See docs/model.md section 2 and notes/arch-solid.md.
+//! / time-step check. See docs/model.md section 2 and docs/architecture/solid.md.
 //!
 //! Conventions: angles in radians inside SolidParams (presets take degrees), stresses and
 //! moduli in Pa. Stress is positive in tension, sigma = -p I + s, p > 0 in compression.
@@ -183,7 +183,7 @@ inline std::string checkStiffness(const SolidParams& p, real rho, real h, real d
 // ------------------------------------------------------------------ presets
 //! Presets are starting points: every field can be changed afterwards (then call
 //! updateDerived). Each takes the cone to use (PlaneStrainBui2008 for 2D runs).
-//! Constants are our choices, documented in notes/arch-solid.md.
+//! Constants are our choices, documented in docs/architecture/solid.md ("Presets").
 
 enum class SolidPreset : int { ElasticJelly, PlasticJelly, DrySand20, DrySand30, DrySand40, WetSand, CohesiveSoil };
 

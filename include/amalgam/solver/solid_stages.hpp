@@ -3,8 +3,8 @@
 //! \brief The elastoplastic solid's stages of the leapfrog step (model.md §2, Algorithm 2),
 //! host loops plus the per-particle / per-pair host-device functions they call.
 //!
-//! The step (kick-drift-kick with a predictor, as for the continuity density; notes/
-//! arch-solid-solver.md):
+//! The step (kick-drift-kick with a predictor, as for the continuity density;
+//! docs/architecture/solid.md, part 2):
 //!  1. predict (owned solids, after the drift): s_half = s + dt/2 ds, return-mapped at
 //!     p(rho_half); s* = s_half + dt/2 ds, return-mapped at p* = p(rho*); the solid's pressure
 //!     p* (Tait, clamped at the cone apex when tension cracking is on) and its artificial
