@@ -12,6 +12,13 @@ runout (r_front - r0)/r0, where written the share of the sand flagged `yielded` 
 plastic strain of the top of the core (r < r0/4, y > 2 h0/3: the sand that must stay
 undisturbed for a < 1.7), and, at the end, Lube et al. (2004)'s value: 1.24 a for a < 1.7,
 1.6 a^(1/2) above (a = h0/r0). The column axis is the y axis through x = z = 0; gravity -y.
+
+At the end it also follows the core's own particles (those that started within r0/4 of the
+axis, matched by id between the first and the last output) by the height they started at:
+the median vertical and radial displacement of each band, and the undisturbed height, the
+largest start height below which every band moved less than 0.02 h0 down and 1 dx out
+(Lube's undisturbed top for a < 1.7 means that height is h0). h_centre alone cannot tell a
+core that sank from one whose top layers slid off.
 """
 import argparse
 import glob
@@ -65,6 +72,35 @@ def front_radius(x, dx):
     return rf
 
 
+def core_bands(x0, id0, x, ids, r0, h0, y_floor, dx, nbands=10):
+    """The core's particles (r < r0/4 at the start) by start height: median displacements, and
+    the undisturbed height (see the module's doc)."""
+    order = np.argsort(id0)
+    k = order[np.searchsorted(id0[order], ids)]
+    start = x0[k]
+    r_start = np.hypot(start[:, 0], start[:, 2])
+    core = r_start < r0 / 4
+    y0 = start[:, 1] - y_floor
+    dy = x[:, 1] - start[:, 1]
+    dr = np.hypot(x[:, 0], x[:, 2]) - r_start
+    print(f"# core (started at r < r0/4) by start height: band/h0  n  median dy/h0  median dr/dx  share moved > 1 dx")
+    undisturbed = 0.0
+    intact = True
+    for b in range(nbands):
+        lo, hi = b * h0 / nbands, (b + 1) * h0 / nbands
+        m = core & (y0 >= lo) & (y0 < hi)
+        if not np.any(m):
+            continue
+        mdy, mdr = np.median(dy[m]), np.median(dr[m])
+        moved = np.mean(np.hypot(dy[m], dr[m]) > dx)
+        print(f"#   {lo / h0:4.2f}-{hi / h0:4.2f} {m.sum():6d} {mdy / h0:+8.3f} {mdr / dx:+8.2f} {moved:8.2f}")
+        intact = intact and mdy > -0.02 * h0 and mdr < dx
+        if intact:
+            undisturbed = hi
+    print(f"# core undisturbed up to a start height of {undisturbed / h0:.2f} h0 (every band below: "
+          f"median drop < 0.02 h0, median outward move < 1 dx)")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("out")
@@ -101,10 +137,14 @@ def main():
             ep0 = np.sum(g * x[:, 1])  # per unit particle mass
             y_floor = x[:, 1].min() - dx / 2
             n_layer = np.sum(np.abs(x[:, 1] - x[:, 1].min()) < 1e-9)
-            r0 = np.sqrt(n_layer * dx * dx / np.pi)  # the lattice column's radius
+            planar = np.all(x[:, 2] == 0)  # a plane-strain deck: r is |x|, r0 the half-width
+            r0 = n_layer * dx / 2 if planar else np.sqrt(n_layer * dx * dx / np.pi)  # the lattice column's radius
             print(f"# {len(x)} sand particles, dx = {dx}, h0 = {h0:.4f}, r0 (lattice) = {r0:.4f} "
                   f"(nominal {args.r0}), a = {h0 / r0:.3f}")
             print("#    t[s]   Ek/Ep0   r_front   r_99    h_centre  runout  yielded  core_eps_p")
+        ids = h5py.File(f, "r")["id"][:][kind == 2]
+        if k == 0:
+            x_first, id_first = x.copy(), ids.copy()
         ek = 0.5 * np.sum(v * v)
         r = np.hypot(x[:, 0], x[:, 2])
         rf = front_radius(x, dx)
@@ -133,6 +173,7 @@ def main():
         edge = inner.max() if inner.size else 0.0  # the outermost particle of the thick part
         print(f"# runout where the deposit first gets thinner than {frac:.2f} h0 ({frac * h0 / dx:.1f} dx): "
               f"{(edge - r0) / r0:.3f}")
+    core_bands(x_first, id_first, x, ids, r0, h0, y_floor, dx)
     a = h0 / r0
     print(f"# final: runout (r_front - r0)/r0 = {(rf - r0) / r0:.3f}, Lube et al. 2004: {lube(a):.3f} "
           f"(a = {a:.3f}), error {((rf - r0) / r0 - lube(a)) / lube(a):+.1%}; h_centre/h0 = {hc / h0:.3f}")

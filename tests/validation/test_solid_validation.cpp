@@ -13,6 +13,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <vector>
 #include <unordered_map>
@@ -210,6 +211,10 @@ namespace {
 
 struct ColumnResult {
     double runout{0}, r_front{0}, r0{0}, h0{0}, h_centre{0}, ek_ratio{0}, t{0}, secs{0};
+    //! The core's undisturbed start height / h0: the core's particles (r < r0/4 at the start)
+    //! in ten bands of start height; the largest height below which every band's median drop
+    //! is under 0.02 h0 and its median outward move under dx (scripts/solid/column_analysis.py).
+    double core_undisturbed{0};
     std::size_t particles{0};
     long steps{0};
 };
@@ -294,6 +299,11 @@ ColumnResult runColumn(const std::string& deck_rel, const std::string& name, con
     res.h0 = ymax + dx / 2;
     res.r0 = std::sqrt(double(layer) * dx * dx / M_PI); // the lattice column's radius
     for (std::size_t i = 0; i < p.n_owned; ++i) res.particles += p.kind[i] == kSolid ? 1 : 0;
+    std::unordered_map<std::int64_t, std::array<double, 2>> core_start; // id -> (start height, start radius)
+    for (std::size_t i = 0; i < p.n_owned; ++i) {
+        const double r = std::hypot(double(p.x[i]), double(p.z[i]));
+        if (p.kind[i] == kSolid && r < res.r0 / 4) core_start[p.id[i]] = {double(p.y[i]) - (ymin - dx / 2), r};
+    }
     double t = 0;
     while (t < t_max - 1e-9) {
         t = std::min(t + 0.02, t_max);
@@ -308,6 +318,25 @@ ColumnResult runColumn(const std::string& deck_rel, const std::string& name, con
     for (std::size_t i = 0; i < p.n_owned; ++i)
         if (p.kind[i] == kSolid && std::hypot(p.x[i], p.z[i]) < res.r0 / 4)
             res.h_centre = std::max(res.h_centre, double(p.y[i]) + dx / 2);
+    constexpr int kBands = 10;
+    std::array<std::vector<double>, kBands> drop, out;
+    for (std::size_t i = 0; i < p.n_owned; ++i) {
+        const auto it = core_start.find(p.id[i]);
+        if (it == core_start.end()) continue;
+        const double y0 = it->second[0];
+        const int b = std::min(kBands - 1, static_cast<int>(y0 / res.h0 * kBands));
+        drop[b].push_back(y0 - (double(p.y[i]) - (ymin - dx / 2)));
+        out[b].push_back(std::hypot(double(p.x[i]), double(p.z[i])) - it->second[1]);
+    }
+    auto median = [](std::vector<double> v) {
+        std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+        return v[v.size() / 2];
+    };
+    for (int b = 0; b < kBands; ++b) {
+        if (drop[b].empty()) continue; // a band the lattice has no layer in
+        if (median(drop[b]) >= 0.02 * res.h0 || median(out[b]) >= dx) break;
+        res.core_undisturbed = double(b + 1) / kBands;
+    }
     res.secs = wallSeconds() - t0;
     return res;
 }
@@ -318,11 +347,13 @@ void reportColumn(const std::string& name, const ColumnResult& r) {
     const double a = r.h0 / r.r0, ref = lubeRunout(a);
     const double err = std::abs(r.runout - ref) / ref;
     std::printf("  %s: a = %.3f (h0 %.4f m, r0 %.4f m), stopped at t = %.3f s (Ek/Ep0 %.1e): r_front %.4f m, "
-                "runout %.3f vs Lube %.3f (error %+.1f%%), h_centre/h0 %.3f\n",
+                "runout %.3f vs Lube %.3f (error %+.1f%%), h_centre/h0 %.3f, core undisturbed to %.2f h0\n",
                 name.c_str(), a, r.h0, r.r0, r.t, r.ek_ratio, r.r_front, r.runout, ref, 100 * (r.runout - ref) / ref,
-                r.h_centre / r.h0);
+                r.h_centre / r.h0, r.core_undisturbed);
     record(name, "relative runout error vs Lube et al. 2004", err, 0.15, r.particles, r.steps, r.secs);
     record(name, "final centre height / initial height", r.h_centre / r.h0, 0, r.particles, r.steps, r.secs);
+    record(name, "core undisturbed up to start height / initial height", r.core_undisturbed, 0, r.particles, r.steps,
+           r.secs);
 }
 
 } // namespace
@@ -351,7 +382,9 @@ TEST_CASE("sand column collapse a = 0.9 (3D, axisymmetric): runout within 15% of
 
 // Known failure (reported): Lube et al. find the top of a column with a < 1.7 undisturbed
 // (h_inf = h_0, a central cone that never moves); our coarse columns (and the r0/dx = 20 study)
-// end lower, the centre yields from the start. Kept as a check that reports, not one that is
+// end lower, the centre yields from the start. The core's own particles say how: below 0.6 h0
+// (this resolution; `core_undisturbed` in the record) they stay put, the bands above slide
+// outward and down. Kept as a check that reports, not one that is
 // loosened until it passes.
 TEST_CASE("sand column collapse a = 0.9: the top of the column stays (Lube: h_inf = h_0)", "[solid][column][!mayfail]") {
     const ColumnResult& r = column09();
