@@ -40,7 +40,10 @@ sph:
   h_factor: 2.0
   kernel: wendland_c2
   density: continuity
-  artificial_viscosity: {alpha: 0.1, beta: 0.0}
+  # alpha 0.02: with h = 2 dx, alpha = 0.1 acts as a kinematic viscosity alpha c h / 10 of
+  # 0.012 m^2/s at dx = 0.025 and slows the surge: P1 on the obstacle rose 16 % late (0.4675 s
+  # against 0.402); at 0.02 it rises 8 % late (0.435 s), H4 within 2.5 % (tests/validation)
+  artificial_viscosity: {alpha: 0.02, beta: 0.0}
   density_diffusion: {delta: 0.1}
 time:
   end: 1.5

@@ -8,6 +8,7 @@
 #include <catch2/catch.hpp>
 
 #include "gpu_compare.hpp"
+#include "../validation/fluid_metrics.hpp"
 
 #include <amalgam/solver/simulation.hpp>
 
@@ -17,6 +18,9 @@
 
 using namespace amalgam;
 using namespace amalgam::gputest;
+using amalgam::validation::frontMaxX;
+using amalgam::validation::frontMinX;
+using amalgam::validation::gaugeHeight;
 
 namespace {
 
@@ -34,33 +38,6 @@ std::unique_ptr<Simulation> start(const Config& cfg, bool gpu) {
     }
     sim->initialize();
     return sim;
-}
-
-//! Largest x of the fluid (the surge front of the 2D dam break runs to +x).
-double frontMaxX(const Particles& p) {
-    double f = -HUGE_VAL;
-    for (std::size_t i = 0; i < p.n_owned; ++i)
-        if (p.kind[i] == kFluid) f = std::max(f, double(p.x[i]));
-    return f;
-}
-//! Smallest x of the fluid (the SPHERIC surge runs to -x, toward the obstacle).
-double frontMinX(const Particles& p) {
-    double f = HUGE_VAL;
-    for (std::size_t i = 0; i < p.n_owned; ++i)
-        if (p.kind[i] == kFluid) f = std::min(f, double(p.x[i]));
-    return f;
-}
-//! Water height at a gauge (x0, y0): top of the highest fluid particle within 1.5 dx of the
-//! vertical line through it, plus half a spacing (the particle's own extent); 0 when dry.
-double gaugeHeight(const Particles& p, double x0, double y0, double dx) {
-    double top = 0;
-    const double r2 = 2.25 * dx * dx;
-    for (std::size_t i = 0; i < p.n_owned; ++i) {
-        if (p.kind[i] != kFluid) continue;
-        const double ex = p.x[i] - x0, ey = p.y[i] - y0;
-        if (ex * ex + ey * ey <= r2) top = std::max(top, double(p.z[i]) + 0.5 * dx);
-    }
-    return top;
 }
 
 } // namespace

@@ -1,7 +1,9 @@
 // Validation of the WCSPH fluid against reference data (../shared/docs/validation.md §1).
 // Each case prints its error metric beside its run time and particle count and appends it
 // to validation_record.csv, the error-against-run-time record.
+#include "fluid_metrics.hpp"
 #include "validation_util.hpp"
+#include "../gpu/spheric_deck.hpp"
 
 #include <amalgam/comm/communicator.hpp>
 
@@ -67,9 +69,7 @@ TEST_CASE("2D dam break surge front against Martin & Moyce (1952)", "[fluid][dam
     for (const Pt& r : ref) {
         sim.advance(r.T / tscale);
         const Particles& p = sim.particles();
-        double front = 0;
-        for (std::size_t i = 0; i < p.n_owned; ++i)
-            if (p.kind[i] == kFluid) front = std::max(front, double(p.x[i]));
+        const double front = std::max(0.0, validation::frontMaxX(p));
         const double Z = front / a;
         const double rel = (Z - r.Z) / r.Z;
         std::printf("  T = %.3f  Z_sim = %.3f  Z_exp = %.3f  rel = %+.3f\n", r.T, Z, r.Z, rel);
@@ -83,4 +83,60 @@ TEST_CASE("2D dam break surge front against Martin & Moyce (1952)", "[fluid][dam
     record("dambreak_2d_martin_moyce", "max relative deviation of Z (T<=3)", maxrel, 0, sim.particles().n_owned,
            sim.state().step, secs);
     CHECK(rms <= 0.10);
+}
+
+TEST_CASE("SPHERIC Test 2 3D dam break: water height H4 and P1 arrival against Kleefsman et al. (2005)",
+          "[fluid][spheric]") {
+    // validation.md §1.4 at dx = 0.025 (124,528 particles, about 44k of them fluid), walls 4
+    // layers = one kernel support (the GPU validation runs the same case on both paths), to
+    // t = 0.5 s: about 7 minutes on two cores. The sampled peak of P1 is reported, not gated:
+    // the impact spike of weakly compressible SPH at this dx is several times the sensor's
+    // (52.5 kPa against 11.2 kPa in 2.5 ms samples of the mean over 2 dx).
+    Communicator comm;
+    const double dx = 0.025;
+    Config cfg = loadCase("03_dambreak_3d_spheric/dambreak_3d.yaml", "spheric_3d", gputest::sphericOverrides(dx, 4));
+    Simulation sim(cfg, comm);
+    const double t0 = wallSeconds();
+    sim.initialize();
+    // gauge "H4" at x = 2.638 (in the water column): the experiment's heights
+    const double t_h[] = {0.28, 0.35, 0.45, 0.50};
+    const double h_exp[] = {0.494, 0.473, 0.443, 0.426};
+    // P1 on the obstacle's face x = 0.8245 at y = 0.471, z = 0.021: the experiment's rise at
+    // t = 0.402 s (7947 Pa) and largest value 11239 Pa at 0.415 s (rows 0.40-0.50 s). Sampled
+    // every 2.5 ms as the mean over the fluid within 2 dx of the sensor.
+    double herr = 0, p_peak = 0, t_peak = 0;
+    std::vector<std::pair<double, double>> p1;
+    int k = 0;
+    for (double t = 0.28; t <= 0.5 + 1e-9; t += (t < 0.35 - 1e-9 ? 0.07 : 0.0025)) {
+        sim.advance(t);
+        const Particles& p = sim.particles();
+        if (t >= 0.35 - 1e-9) {
+            const double pr = sensorPressure(p, 0.8245, 0.471, 0.021, 2 * dx);
+            p1.emplace_back(t, pr);
+            if (pr > p_peak) { p_peak = pr; t_peak = t; }
+        }
+        if (k < 4 && std::abs(t - t_h[k]) < 1e-6) {
+            const double h = gaugeHeight(p, 2.638, 0.5, dx);
+            std::printf("  t = %.2f  H4 %.4f  exp %.3f  rel %+.3f  surge front x %.3f\n", t, h, h_exp[k],
+                        (h - h_exp[k]) / h_exp[k], frontMinX(p));
+            herr = std::max(herr, std::abs(h - h_exp[k]) / h_exp[k]);
+            ++k;
+        }
+    }
+    REQUIRE(k == 4);
+    // arrival: the first sample above a quarter of the peak (validation.md 1.3's convention)
+    double t_arrive = 0;
+    for (const auto& s : p1)
+        if (s.second > 0.25 * p_peak) { t_arrive = s.first; break; }
+    const double secs = wallSeconds() - t0;
+    const std::size_t n = sim.particles().n_owned;
+    std::printf("  P1: arrival t = %.4f s (exp 0.402), peak %.0f Pa at t = %.4f s (exp 11239 Pa at 0.415)\n", t_arrive,
+                p_peak, t_peak);
+    record("spheric_3d_kleefsman", "max relative H4 error (t 0.28-0.50)", herr, 0.10, n, sim.state().step, secs);
+    record("spheric_3d_kleefsman", "P1 arrival time relative error", std::abs(t_arrive - 0.402) / 0.402, 0.10, n,
+           sim.state().step, secs);
+    record("spheric_3d_kleefsman", "P1 peak relative error (2.5 ms samples)", std::abs(p_peak - 11239) / 11239, 0, n,
+           sim.state().step, secs);
+    CHECK(herr <= 0.10);
+    CHECK(std::abs(t_arrive - 0.402) <= 0.10 * 0.402);
 }
