@@ -648,6 +648,16 @@ void DomainComm::finishRefresh(Particles& p) {
     I.reqs.clear();
 }
 
+void DomainComm::progressRefresh() {
+    Impl& I = *impl_;
+    if (!I.pending || I.reqs.empty()) return;
+    Timer timer(&stats_.time, &stats_.time_refresh);
+    // a probe runs the library's progress engine without completing (and so freeing) any
+    // request: finishRefresh still sees every receive and unpacks it
+    int flag = 0;
+    MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, I.comm, &flag, MPI_STATUS_IGNORE);
+}
+
 GhostPlan DomainComm::ghostPlan() const {
     const Impl& I = *impl_;
     GhostPlan g;

@@ -217,7 +217,8 @@ std::string resolvedYaml(const Config& c) {
     os << "parallel:\n"
        << "  rebalance_factor: " << formatReal(c.parallel.rebalance_factor) << "\n"
        << "  wall_cost: " << formatReal(c.parallel.wall_cost) << "\n"
-       << "  measure_cost: " << deck::boolText(c.parallel.measure_cost) << "\n";
+       << "  measure_cost: " << deck::boolText(c.parallel.measure_cost) << "\n"
+       << "  overlap: " << deck::boolText(c.parallel.overlap) << "\n";
     static const char* const loops[] = {"queued", "packed", "tasks", "plain"};
     os << "gpu:\n"
        << "  loop: " << loops[static_cast<int>(c.gpu.loop)] << "\n"

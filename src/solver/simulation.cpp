@@ -86,6 +86,7 @@ Simulation::Simulation(const Config& cfg, const Communicator& comm) : cfg_(cfg),
     kind_weight_ = {1.0, double(cfg_.parallel.wall_cost), 1.0, 1.0};
     dopt.kind_weight = kind_weight_;
     dom_ = std::make_unique<DomainComm>(comm_, dopt);
+    overlap_ = cfg_.parallel.overlap && comm_.size() > 1;
     writer_ = std::make_unique<ParticleWriter>(cfg_, comm_);
 }
 
@@ -354,6 +355,59 @@ void Simulation::refreshGhosts(unsigned groups) {
     t_.halo += now() - t0;
 }
 
+template <class Body>
+void Simulation::sweepOwned(unsigned groups, double& stage, const Body& body) {
+    const long n = static_cast<long>(p_.n_owned);
+    // nothing to overlap when no field of `groups` changed since its last refresh
+    if (!overlap_ || !(groups & dom_->staleGroups())) {
+        refreshGhosts(groups);
+        const double t0 = now();
+#pragma omp parallel for schedule(static)
+        for (long i = 0; i < n; ++i) body(static_cast<std::uint32_t>(i));
+        stage += now() - t0;
+        return;
+    }
+    double t0 = now();
+    dom_->beginRefresh(p_, groups);
+    t_.halo += now() - t0;
+    // no ghost lies within the support of a particle this far from every face with a neighbour
+    // behind it: ghosts sat outside the box at their rebuild and have moved at most skin / 2
+    const real reach = fp_.kernel.support() + skin_used_;
+    interior_.resize(static_cast<std::size_t>(n));
+    std::uint8_t* in = interior_.data();
+    long visits = 0;
+    // in chunks, with a progress call between them: MPI moves large messages only inside MPI
+    // calls, so without them the transfer would wait for finishRefresh
+    constexpr long kChunks = 16;
+    const long chunk = (n + kChunks - 1) / kChunks;
+    for (long c0 = 0; c0 < n; c0 += chunk) {
+        const long c1 = std::min(n, c0 + chunk);
+        t0 = now();
+#pragma omp parallel for schedule(static) reduction(+ : visits)
+        for (long ii = c0; ii < c1; ++ii) {
+            const auto i = static_cast<std::uint32_t>(ii);
+            in[i] = dom_->isInterior(Vec3{p_.x[i], p_.y[i], p_.z[i]}, reach) ? 1 : 0;
+            if (in[i]) {
+                body(i);
+                ++visits;
+            }
+        }
+        stage += now() - t0;
+        t0 = now();
+        dom_->progressRefresh();
+        t_.halo += now() - t0;
+    }
+    overlapped_ += visits;
+    t0 = now();
+    dom_->finishRefresh(p_);
+    t_.halo += now() - t0;
+    t0 = now();
+#pragma omp parallel for schedule(static)
+    for (long i = 0; i < n; ++i)
+        if (!in[i]) body(static_cast<std::uint32_t>(i));
+    stage += now() - t0;
+}
+
 void Simulation::rebuildNeighbors() {
     refreshGhosts(kIndexGhostReads);
     const double t0 = now();
@@ -392,7 +446,9 @@ void Simulation::computeWalls() {
         if (p_.kind[i] == kFluid) p_.p[i] = fp_.eos[p_.material[i]].pressure(p_.rho[i]);
     dom_->markModified(kGroupPressure);
     t_.wall += now() - t0;
-    refreshGhosts(kWallGhostReads);
+    // the wet cells read the ghosts' kinds: fresh first if they changed (the rest of the
+    // refresh overlaps the sweep below)
+    if (dom_->staleGroups() & kGroupStatic) refreshGhosts(kGroupStatic);
     t0 = now();
     const FluidView V = view();
     const CellGridView g = cells_.indexView();
@@ -409,10 +465,9 @@ void Simulation::computeWalls() {
         wet_cells_[static_cast<std::size_t>(c)] = cellHoldsNonWall(g, p_.kind.data(), static_cast<std::uint32_t>(c));
     const std::uint8_t* wet = wet_cells_.data();
     wet_fresh_ = true;
-#pragma omp parallel for schedule(static)
-    for (long ii = 0; ii < no; ++ii) {
-        const auto i = static_cast<std::uint32_t>(ii);
-        if (p_.kind[i] != kBoundary) continue;
+    t_.wall += now() - t0;
+    sweepOwned(kWallGhostReads, t_.wall, [&](std::uint32_t i) {
+        if (p_.kind[i] != kBoundary) return;
         WallAccum acc;
         if (anyNeighborCellFlagged(g, wet, V.x[i], V.y[i], V.z[i]))
             forEachNeighborAt(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, fp_.support2,
@@ -423,9 +478,8 @@ void Simulation::computeWalls() {
         // wall particles keep their lattice volume dx^dim (Adami et al. 2012): m_w = rho_w V_w
         p_.m[i] = s.rho * wall_volume;
         p_.wvx[i] = s.v_noslip.x; p_.wvy[i] = s.v_noslip.y; p_.wvz[i] = s.v_noslip.z;
-    }
+    });
     dom_->markModified(kGroupPressure | kGroupDensity | kGroupMass | kGroupWallVelocity);
-    t_.wall += now() - t0;
 }
 
 void Simulation::computeSolidPredict(const real* rho_half, real hdt) {
@@ -457,19 +511,14 @@ void Simulation::computeForces(double dt) {
         t_.forces += now() - t1;
         return;
     }
-    refreshGhosts(kForceGhostReads);
-    const double t0 = now();
     const FluidView V = view();
     const CellGridView g = cells_.indexView();
     const real *xs = cells_.sortedX(), *ys = cells_.sortedY(), *zs = cells_.sortedZ();
-    const long n = static_cast<long>(p_.n_owned);
-#pragma omp parallel for schedule(static)
-    for (long ii = 0; ii < n; ++ii) {
-        const auto i = static_cast<std::uint32_t>(ii);
+    sweepOwned(kForceGhostReads, t_.forces, [&](std::uint32_t i) {
         if (p_.kind[i] != kFluid) {
             p_.ax[i] = p_.ay[i] = p_.az[i] = 0;
             p_.drho[i] = 0;
-            continue;
+            return;
         }
         FluidAccum acc;
         const FluidPoint I = fluidPoint(fp_, V, i);
@@ -479,8 +528,7 @@ void Simulation::computeForces(double dt) {
         p_.ay[i] = acc.a.y + fp_.g.y;
         p_.az[i] = cfg_.domain.dim == 3 ? acc.a.z + fp_.g.z : 0;
         p_.drho[i] = cfg_.sph.density == DensityMethod::Continuity ? acc.drho : 0;
-    }
-    t_.forces += now() - t0;
+    });
 }
 
 void Simulation::evaluate() {

@@ -23,6 +23,7 @@ struct RunResult {
     double migrated{0};   //!< particles sent to a new owner, all ranks
     long rebalances{0};
     long redistributions{0};
+    double overlapped{0}; //!< particle visits run during a ghost refresh (parallel.overlap), all ranks
 };
 
 //! The deck on every rank of the world, to time t.
@@ -36,6 +37,7 @@ RunResult runAll(const Config& cfg, double t) {
     r.migrated = comm.sum(sim.domain().stats().particles_migrated);
     r.rebalances = sim.domain().stats().rebalances;
     r.redistributions = sim.redistributions();
+    r.overlapped = comm.sum(double(sim.overlappedVisits()));
     r.snap = gather(sim.particles());
     return r;
 }
@@ -66,6 +68,11 @@ TEST_CASE("2D dam break: the same particles, bitwise, on any number of ranks", "
     // rank count, so not one bit differs.
     MPI_CHECK(rootSays(d.bitwise || worldRank() != 0));
     if (worldSize() > 1) MPI_CHECK(par.migrated > 100); // particles did change owner
+    // parallel.overlap (default on): the wall and force passes ran part of their particles while
+    // the refresh was in flight, and those read no stale ghost (else the bits above would differ;
+    // checked: with half the reach, max |diff| of p is 11 Pa at 2 ranks)
+    INFO(par.overlapped << " particle visits during a refresh");
+    if (worldSize() > 1) MPI_CHECK(par.overlapped > 0);
 }
 
 TEST_CASE("3D periodic shear: the same particles, bitwise, while they cross subdomains many times",

@@ -130,6 +130,9 @@ public:
     //! not read ghosts: begin posts the sends and receives, finish waits and unpacks.
     void beginRefresh(Particles& p, unsigned groups, bool force = false);
     void finishRefresh(Particles& p);
+    //! Lets a refresh begun by beginRefresh move on (MPI moves large messages only inside MPI
+    //! calls): call it now and then while working between begin and finish. Unpacks nothing.
+    void progressRefresh();
     //! The current ghost plan (after rebuildGhosts), flattened.
     GhostPlan ghostPlan() const;
     //! Ghost refresh from buffers packed elsewhere (the GPU): rank r's block of `send` starts

@@ -141,6 +141,9 @@ public:
     //! move more than skin / 2 since the last ghost rebuild.
     real skin() const { return skin_; }
     long redistributions() const { return redistributions_; }
+    //! Particle visits of the force and wall passes that ran while their ghost refresh was in
+    //! flight (parallel.overlap), on this rank since the start.
+    long overlappedVisits() const { return overlapped_; }
     //! Collective.
     ParallelSummary parallelSummary() const;
 
@@ -171,6 +174,12 @@ private:
     bool needsRedistribute(double dt);
     void redistributeWith(real skin);
     void refreshGhosts(unsigned groups);
+    //! Runs body(i) for every owned particle i, each once, on the OpenMP threads, with the
+    //! ghosts of `groups` fresh wherever body reads them: with overlap_, it begins their refresh,
+    //! runs the particles whose sums can reach no ghost, then finishes the refresh and runs the
+    //! rest; else it refreshes first. Compute time goes to `stage`, the refresh to t_.halo.
+    template <class Body>
+    void sweepOwned(unsigned groups, double& stage, const Body& body);
     void fail(const std::string& msg);
     void progress(bool force);
 
@@ -217,6 +226,9 @@ private:
     std::vector<real> xref_, yref_, zref_;     //!< owned positions at the last ghost rebuild
     std::vector<std::uint8_t> wet_cells_;      //!< computeWalls: cells holding a non-wall particle
     bool wet_fresh_{false};                    //!< wet_cells_ belong to the current grid
+    bool overlap_{false};                      //!< parallel.overlap on several ranks, CPU steps
+    std::vector<std::uint8_t> interior_;       //!< sweepOwned: owned particle reads no ghost
+    long overlapped_{0};                       //!< particle visits run while a refresh was in flight
     real skin_{0}, skin_used_{0};
     double max_disp_{0};
     double step_time_{0}, step_comm_{0}, step_refresh_{0}, step_bytes_{0}, step_rbytes_{0};
