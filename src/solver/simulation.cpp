@@ -362,7 +362,7 @@ void Simulation::sweepOwned(unsigned groups, double& stage, const Body& body) {
     if (!overlap_ || !(groups & dom_->staleGroups())) {
         refreshGhosts(groups);
         const double t0 = now();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 256)
         for (long i = 0; i < n; ++i) body(static_cast<std::uint32_t>(i));
         stage += now() - t0;
         return;
@@ -383,7 +383,7 @@ void Simulation::sweepOwned(unsigned groups, double& stage, const Body& body) {
     for (long c0 = 0; c0 < n; c0 += chunk) {
         const long c1 = std::min(n, c0 + chunk);
         t0 = now();
-#pragma omp parallel for schedule(static) reduction(+ : visits)
+#pragma omp parallel for schedule(dynamic, 256) reduction(+ : visits)
         for (long ii = c0; ii < c1; ++ii) {
             const auto i = static_cast<std::uint32_t>(ii);
             in[i] = dom_->isInterior(Vec3{p_.x[i], p_.y[i], p_.z[i]}, reach) ? 1 : 0;
@@ -402,7 +402,7 @@ void Simulation::sweepOwned(unsigned groups, double& stage, const Body& body) {
     dom_->finishRefresh(p_);
     t_.halo += now() - t0;
     t0 = now();
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for schedule(dynamic, 256)
     for (long i = 0; i < n; ++i)
         if (!in[i]) body(static_cast<std::uint32_t>(i));
     stage += now() - t0;
@@ -494,21 +494,21 @@ void Simulation::computeForces(double dt) {
         // inside a step: the half-kick velocity of the owned slots (the wall friction reads it)
         const real* vh[3] = {vhx_.data(), vhy_.data(), vhz_.data()};
         const CellGridView g = cells_.indexView();
-        // kernel correction B = M^-1 of the solids (positions, masses, densities of this state)
-        refreshGhosts(kSolidCorrectionGhostReads);
-        const double t0 = now();
+        // kernel correction B = M^-1 of the solids (positions, masses, densities of this state);
         // the wall stage's wet cells of this grid let dry walls skip their wall-stress sum
+        const SolidStages::OwnedSweep correction_sweep = [&](const std::function<void(std::uint32_t)>& body) {
+            sweepOwned(kSolidCorrectionGhostReads, t_.solid, body);
+        };
         solid_.correction(p_, fp_, g, cells_.sortedX(), cells_.sortedY(), cells_.sortedZ(),
-                          wet_fresh_ ? wet_cells_.data() : nullptr);
+                          wet_fresh_ ? wet_cells_.data() : nullptr, correction_sweep);
         dom_->markModified(kGroupStress);
-        t_.solid += now() - t0;
         // one pass: fluid terms, stress terms, velocity gradient and stress rate of solids
-        refreshGhosts(kSolidForceGhostReads);
-        const double t1 = now();
+        const SolidStages::OwnedSweep force_sweep = [&](const std::function<void(std::uint32_t)>& body) {
+            sweepOwned(kSolidForceGhostReads, t_.forces, body);
+        };
         solid_.forces(p_, fp_, g, cells_.sortedX(), cells_.sortedY(), cells_.sortedZ(),
-                      cfg_.sph.density == DensityMethod::Continuity, static_cast<real>(dt),
-                      dt > 0 ? vh : nullptr);
-        t_.forces += now() - t1;
+                      cfg_.sph.density == DensityMethod::Continuity, static_cast<real>(dt), dt > 0 ? vh : nullptr,
+                      force_sweep);
         return;
     }
     const FluidView V = view();

@@ -2,6 +2,7 @@
 #include <amalgam/solver/solid_stages.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <stdexcept>
 
@@ -91,6 +92,18 @@ void requireAllocated(const Particles& p) {
         throw std::logic_error("solid stages: the particle store has no solid fields (solid_enabled not set)");
 }
 
+//! body(i) for every owned i: through `sweep`, or an OpenMP loop (solids cost more than walls and
+//! fluids: dynamic chunks)
+void runOwned(std::size_t n_owned, const SolidStages::OwnedSweep& sweep, const std::function<void(std::uint32_t)>& body) {
+    if (sweep) {
+        sweep(body);
+        return;
+    }
+    const long n = static_cast<long>(n_owned);
+#pragma omp parallel for schedule(dynamic, 256)
+    for (long ii = 0; ii < n; ++ii) body(static_cast<std::uint32_t>(ii));
+}
+
 } // namespace
 
 SolidStages::SolidStages(const Config& cfg, const Kernel& kernel) : prm_(makeSolidStageParams(cfg, kernel)) {}
@@ -121,23 +134,21 @@ void SolidStages::predict(Particles& p, const FluidParams& F, const real* rho_ha
 }
 
 std::size_t SolidStages::correction(Particles& p, const FluidParams& F, const CellGridView& g, const real* xs,
-                                   const real* ys, const real* zs, const std::uint8_t* wet) {
+                                   const real* ys, const real* zs, const std::uint8_t* wet, const OwnedSweep& sweep) {
     requireAllocated(p);
-    const long n = static_cast<long>(p.n_owned);
     SolidStageView A = stageView(p);
     A.wet = wet;
     const SolidStageParams& P = prm_;
-    long singular = 0;
-#pragma omp parallel for schedule(dynamic, 256) reduction(+ : singular)
-    for (long ii = 0; ii < n; ++ii)
-        if (solidCorrectionBody(P, F, A, g, xs, ys, zs, static_cast<std::uint32_t>(ii))) ++singular;
-    return static_cast<std::size_t>(singular);
+    std::atomic<long> singular{0};
+    runOwned(p.n_owned, sweep, [&](std::uint32_t i) {
+        if (solidCorrectionBody(P, F, A, g, xs, ys, zs, i)) singular.fetch_add(1, std::memory_order_relaxed);
+    });
+    return static_cast<std::size_t>(singular.load());
 }
 
 void SolidStages::forces(Particles& p, const FluidParams& F, const CellGridView& g, const real* xs, const real* ys,
-                         const real* zs, bool continuity, real dt, const real* const* vh) {
+                         const real* zs, bool continuity, real dt, const real* const* vh, const OwnedSweep& sweep) {
     requireAllocated(p);
-    const long n = static_cast<long>(p.n_owned);
     lam_.resize(p.n_owned);
     SolidStageView A = stageView(p);
     if (vh) {
@@ -146,9 +157,8 @@ void SolidStages::forces(Particles& p, const FluidParams& F, const CellGridView&
         A.vhz = vh[2];
     }
     const SolidStageParams& P = prm_;
-#pragma omp parallel for schedule(dynamic, 256)
-    for (long ii = 0; ii < n; ++ii)
-        solidForceBody(P, F, A, g, xs, ys, zs, continuity, dt, static_cast<std::uint32_t>(ii));
+    runOwned(p.n_owned, sweep,
+             [&](std::uint32_t i) { solidForceBody(P, F, A, g, xs, ys, zs, continuity, dt, i); });
 }
 
 void SolidStages::correct(Particles& p, const FluidParams& F, real hdt, real dt) {

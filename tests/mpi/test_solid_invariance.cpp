@@ -21,6 +21,7 @@ struct SolidRun {
     Snapshot snap;
     long steps{0};
     double migrated{0};
+    double overlapped{0}; //!< particle visits run during a ghost refresh (parallel.overlap), all ranks
 };
 
 SolidRun runOn(const Config& cfg, double t, bool serial) {
@@ -32,6 +33,7 @@ SolidRun runOn(const Config& cfg, double t, bool serial) {
         sim.advance(t);
         r.steps = sim.state().step;
         r.migrated = world.sum(sim.domain().stats().particles_migrated);
+        r.overlapped = world.sum(double(sim.overlappedVisits()));
         r.snap = gather(sim.particles());
         return r;
     }
@@ -57,6 +59,10 @@ void checkInvariant(const Config& cfg, double t) {
     MPI_CHECK(rootSays(par.steps == ser.steps || worldRank() != 0));
     MPI_CHECK(rootSays(eps_max > 0.01 || worldRank() != 0)); // the comparison covers plastic flow
     MPI_CHECK(rootSays(d.bitwise || worldRank() != 0));
+    // the wall, kernel-correction and force passes overlapped their refresh (parallel.overlap):
+    // with half the reach the bits above differ (dsyy by 4e5 Pa/s at 2 ranks)
+    INFO(par.overlapped << " particle visits during a refresh");
+    if (worldSize() > 1) MPI_CHECK(par.overlapped > 0);
 }
 
 } // namespace

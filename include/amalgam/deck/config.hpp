@@ -120,7 +120,7 @@ struct ParallelConfig {
     //! it, exceed rebalance_factor (the decomposition then depends on timings; the results do
     //! not, since neighbour sums run in (cell, id) order on any layout)
     bool measure_cost{true};
-    //! parallel.overlap: on several ranks (CPU), the fluid force and wall passes start their
+    //! parallel.overlap: on several ranks (CPU), the wall, force and solid passes start their
     //! ghost refresh, run the particles whose sums reach no ghost while it is in flight, then
     //! finish it and run the rest (the results are the same bits either way)
     bool overlap{true};

@@ -44,6 +44,7 @@
 #include <amalgam/solid/params.hpp>
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace amalgam {
@@ -600,6 +601,12 @@ public:
     SolidStages(const Config& cfg, const Kernel& kernel);
 
     bool enabled() const { return prm_.any_solid; }
+
+    //! The loop a neighbour pass runs its per-particle body in: it must call body(i) exactly
+    //! once for every owned index i, from any threads, in any order, with the ghosts fresh
+    //! where body(i) reads them (the solver's sweep starts the ghost refresh, runs the
+    //! particles that read no ghost, then finishes it and runs the rest).
+    using OwnedSweep = std::function<void(const std::function<void(std::uint32_t)>&)>;
     const SolidStageParams& params() const { return prm_; }
 
     //! Stage 1 over the owned solids. `rho_half` (owned slots) is the density after the first
@@ -614,8 +621,9 @@ public:
     //! `wet`: the wall stage's flags of this grid (cells holding a non-wall particle), so that
     //! walls with no such cell around skip their wall-stress sum; null: every wall sums.
     //! Returns the number of owned solids left uncorrected (near-singular M).
+    //! `sweep` (see OwnedSweep): the loop the pass runs in; empty: an OpenMP loop.
     std::size_t correction(Particles& p, const FluidParams& F, const CellGridView& g, const real* xs, const real* ys,
-                           const real* zs, const std::uint8_t* wet = nullptr);
+                           const real* zs, const std::uint8_t* wet = nullptr, const OwnedSweep& sweep = {});
 
     //! Stage 2 over every owned particle (fluids too: they feel the solids' stress). Writes
     //! a (with gravity; 0 for walls and fixed solids), drho (fluids when `continuity`; solids
@@ -624,7 +632,8 @@ public:
     //! called inside it after the kick and drift, with the half-kick velocity of the owned
     //! slots in vh[3] (dt = 0 or vh null: an evaluation, no wall friction).
     void forces(Particles& p, const FluidParams& F, const CellGridView& g, const real* xs, const real* ys,
-                const real* zs, bool continuity, real dt = 0, const real* const* vh = nullptr);
+                const real* zs, bool continuity, real dt = 0, const real* const* vh = nullptr,
+                const OwnedSweep& sweep = {});
 
     //! Stage 3 over the owned solids, after the caller's second kick set rho (and v).
     //! Writes s, p, eps_p, yielded. The caller marks kGroupStress | kGroupPressure modified.
