@@ -87,13 +87,15 @@ TEST_CASE("2D dam break surge front against Martin & Moyce (1952)", "[fluid][dam
 
 TEST_CASE("SPHERIC Test 2 3D dam break: water height H4 and P1 arrival against Kleefsman et al. (2005)",
           "[fluid][spheric]") {
-    // validation.md §1.4 at dx = 0.025 (124,528 particles, about 44k of them fluid), walls 4
-    // layers = one kernel support (the GPU validation runs the same case on both paths), to
-    // t = 0.5 s: about 7 minutes on two cores. The sampled peak of P1 is reported, not gated:
-    // the impact spike of weakly compressible SPH at this dx is several times the sensor's
-    // (52.5 kPa against 11.2 kPa in 2.5 ms samples of the mean over 2 dx).
+    // validation.md §1.4 at dx = 0.035 (57,968 particles), walls 4 layers = one kernel support,
+    // to t = 0.5 s: about 3 minutes on two cores. Measured at three spacings (notes/
+    // measurements.md, session 12): H4 error / P1 arrival 5.2 % / +7.6 % at dx = 0.035,
+    // 1.8 % / +9.5 % at 0.03, 2.5 % / +8.2 % at 0.025 (the GPU validation's dx): the arrival
+    // is 8-9 % late at every spacing. The sampled peak of P1 is reported, not gated: the impact
+    // spike of weakly compressible SPH is 3-5 times the sensor's (40-53 kPa against 11.2 kPa in
+    // 2.5 ms samples of the mean over 2 dx).
     Communicator comm;
-    const double dx = 0.025;
+    const double dx = 0.035;
     Config cfg = loadCase("03_dambreak_3d_spheric/dambreak_3d.yaml", "spheric_3d", gputest::sphericOverrides(dx, 4));
     Simulation sim(cfg, comm);
     const double t0 = wallSeconds();
