@@ -5,8 +5,9 @@
 # make them 4 dx thick, as tests/gpu/spheric_deck.hpp does; checks.thin_walls warns)
 # full width, 0.55 m deep; box obstacle [0.6635, 0.8245] x [0.2955, 0.6985] x [0, 0.161] m.
 #
-# Shows: the 3D fluid path; used by the benchmarks (Wendland kernel, h = 2 dx so the support
-# is 4 spacings and a particle has about 270 neighbours).
+# Shows: the 3D fluid path against the experiment (tests/validation "[spheric]": water height
+# H4 and the impact time at sensor P1); used by the benchmarks (Wendland kernel, h = 2 dx so
+# the support is 4 spacings and a particle has about 270 neighbours).
 # Run:   amalgam inputs/03_dambreak_3d_spheric/dambreak_3d.yaml       (dx = 0.02, ~80k particles)
 #        mpirun -np 4 amalgam inputs/03_dambreak_3d_spheric/dambreak_3d.yaml --set sph.dx=0.01
 domain:
@@ -42,7 +43,7 @@ sph:
   density: continuity
   # alpha 0.02: with h = 2 dx, alpha = 0.1 acts as a kinematic viscosity alpha c h / 10 of
   # 0.012 m^2/s at dx = 0.025 and slows the surge: P1 on the obstacle rose 16 % late (0.4675 s
-  # against 0.402); at 0.02 it rises 8 % late (0.435 s), H4 within 2.5 % (tests/validation)
+  # against 0.402); at 0.02 it rises 8-9 % late at dx = 0.035-0.025, H4 within 5 %
   artificial_viscosity: {alpha: 0.02, beta: 0.0}
   density_diffusion: {delta: 0.1}
 time:
