@@ -14,6 +14,7 @@
 #include <filesystem>
 #include <limits>
 #include <sstream>
+#include <stdexcept>
 
 namespace amalgam {
 namespace {
@@ -367,14 +368,12 @@ void Simulation::sweepOwned(unsigned groups, double& stage, const Body& body) {
         stage += now() - t0;
         return;
     }
+    if (interior_.size() != p_.n_owned)
+        throw std::logic_error("sweepOwned: the interior flags are not those of the current index");
     double t0 = now();
     dom_->beginRefresh(p_, groups);
     t_.halo += now() - t0;
-    // no ghost lies within the support of a particle this far from every face with a neighbour
-    // behind it: ghosts sat outside the box at their rebuild and have moved at most skin / 2
-    const real reach = fp_.kernel.support() + skin_used_;
-    interior_.resize(static_cast<std::size_t>(n));
-    std::uint8_t* in = interior_.data();
+    const std::uint8_t* in = interior_.data();
     long visits = 0;
     // in chunks, with a progress call between them: MPI moves large messages only inside MPI
     // calls, so without them the transfer would wait for finishRefresh
@@ -386,7 +385,6 @@ void Simulation::sweepOwned(unsigned groups, double& stage, const Body& body) {
 #pragma omp parallel for schedule(dynamic, 256) reduction(+ : visits)
         for (long ii = c0; ii < c1; ++ii) {
             const auto i = static_cast<std::uint32_t>(ii);
-            in[i] = dom_->isInterior(Vec3{p_.x[i], p_.y[i], p_.z[i]}, reach) ? 1 : 0;
             if (in[i]) {
                 body(i);
                 ++visits;
@@ -412,6 +410,17 @@ void Simulation::rebuildNeighbors() {
     refreshGhosts(kIndexGhostReads);
     const double t0 = now();
     cells_.index(p_);
+    if (overlap_) {
+        // once per index, for every pass of it (sweepOwned): no ghost lies within the support of
+        // a particle this far from every face with a neighbour behind it, since ghosts sat
+        // outside the box at their rebuild and have moved at most skin / 2
+        const real reach = fp_.kernel.support() + skin_used_;
+        const long n = static_cast<long>(p_.n_owned);
+        interior_.resize(p_.n_owned);
+#pragma omp parallel for schedule(static)
+        for (long i = 0; i < n; ++i)
+            interior_[static_cast<std::size_t>(i)] = dom_->isInterior(Vec3{p_.x[i], p_.y[i], p_.z[i]}, reach) ? 1 : 0;
+    }
     wet_fresh_ = false; // a new grid: computeWalls makes its wet-cell flags
     t_.grid += now() - t0;
 }

@@ -227,7 +227,7 @@ private:
     std::vector<std::uint8_t> wet_cells_;      //!< computeWalls: cells holding a non-wall particle
     bool wet_fresh_{false};                    //!< wet_cells_ belong to the current grid
     bool overlap_{false};                      //!< parallel.overlap on several ranks, CPU steps
-    std::vector<std::uint8_t> interior_;       //!< sweepOwned: owned particle reads no ghost
+    std::vector<std::uint8_t> interior_;       //!< owned particle reads no ghost (set by rebuildNeighbors)
     long overlapped_{0};                       //!< particle visits run while a refresh was in flight
     real skin_{0}, skin_used_{0};
     double max_disp_{0};
