@@ -486,15 +486,16 @@ TEST_CASE("Solid fields take device memory only on a solid deck", "[solid][gpu]"
                 "2d pool, block solid or fluid", gb.deviceBytes(), ga.deviceBytes(), ga.deviceBytes() - gb.deviceBytes(),
                 (ga.deviceBytes() - gb.deviceBytes()) / n);
     CHECK(ga.deviceBytes() == gb.deviceBytes() + extra);
-    // the packed force pass's copies (x,y,z,m / v,rho / p,kind,material) exist on the fluid-only
-    // deck only: a solid deck runs its own force pass and allocates none
+    // the packed force pass's copies (x,y,z,m / vx,vy,vz,rho / p/rho^2,m/rho,rho/c^2,kind|material,
+    // three Real4 per slot) exist on the fluid-only deck only: a solid deck runs its own force
+    // pass and allocates none
     {
         StepperOptions packed;
         packed.loop = LoopMode::CellTasksPacked;
         CudaFluidStepper pa(with, a.fluidParams(), packed), pb(without, b.fluidParams(), packed);
         pa.upload(a.particles());
         pb.upload(b.particles());
-        const std::size_t copies = n * (AMALGAM_DOUBLE_PRECISION ? 80 : 48);
+        const std::size_t copies = n * 3 * 4 * sizeof(real);
         std::printf("GPUCMP %-44s packed copies: fluid-only +%zu B, with solids +%zu B\n", "2d pool, block solid or fluid",
                     pb.deviceBytes() - gb.deviceBytes(), pa.deviceBytes() - ga.deviceBytes());
         CHECK(pb.deviceBytes() == gb.deviceBytes() + copies);
