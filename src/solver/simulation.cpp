@@ -130,12 +130,18 @@ std::string Simulation::useCuda() {
 void Simulation::startGpu() {
     gpu::StepperOptions opt;
     switch (cfg_.gpu.loop) {
+    case GpuConfig::Loop::Auto:
+        opt.loop = AMALGAM_DOUBLE_PRECISION ? gpu::LoopMode::CellTasksQueued : gpu::LoopMode::CellTasksPacked;
+        break;
     case GpuConfig::Loop::Queued: opt.loop = gpu::LoopMode::CellTasksQueued; break;
     case GpuConfig::Loop::Packed: opt.loop = gpu::LoopMode::CellTasksPacked; break;
     case GpuConfig::Loop::Tasks: opt.loop = gpu::LoopMode::CellTasks; break;
     case GpuConfig::Loop::Plain: opt.loop = gpu::LoopMode::PerParticle; break;
     }
     opt.fast_math = cfg_.gpu.fast_math;
+    opt.kind_tasks = cfg_.gpu.kind_tasks;
+    opt.queued_solid = cfg_.gpu.queued_solid;
+    opt.fused_gather_max = cfg_.gpu.chunked_reorder ? gpu::kChunkedReorderMax : 0;
     // ranks of a node share its GPUs round-robin (several ranks on one GPU work too)
     const Communicator::NodePlace node = comm_.nodePlace();
     opt.device = node.rank;
@@ -1079,7 +1085,50 @@ int Simulation::run() {
                     ps.refresh_bytes_per_step, ps.ghosts_per_rank, ps.redistributions, ps.rebalances, t_.domain,
                     t_.halo, t_.reduce);
     }
+    rankReport();
     return code;
+}
+
+void Simulation::rankReport() const {
+    // one row per rank, summed into place (each rank fills its own row): the spread of the
+    // compute time (step less communication) over ranks says whether the slowest rank is slow
+    // for its particles (the cost model misses something) or for waiting (communication)
+    const int n = comm_.size();
+    if (n < 2) return;
+    constexpr int kCols = 11;
+    std::vector<double> rows(static_cast<std::size_t>(n) * kCols, 0.0);
+    double* r = rows.data() + static_cast<std::size_t>(comm_.rank()) * kCols;
+    const double steps = static_cast<double>(std::max<long>(1, steps_this_run_));
+    const std::size_t ghosts = gpu_ ? gpu_->size() - gpu_->ownedSize() : p_.n_ghost;
+    std::array<double, 3> kinds{};
+    for (std::size_t i = 0; i < p_.n_owned; ++i) {
+        const int k = p_.kind[i];
+        kinds[static_cast<std::size_t>(k == kFluid ? 0 : (k == kBoundary ? 1 : 2))] += 1;
+    }
+    const double v[kCols] = {(step_time_ - step_comm_) / steps, step_comm_ / steps, kinds[0], kinds[1], kinds[2],
+                             static_cast<double>(ghosts), t_.grid / steps, t_.wall / steps, t_.forces / steps,
+                             t_.solid / steps, (t_.halo + t_.domain) / steps};
+    std::copy(v, v + kCols, r);
+    comm_.sumInPlace(rows.data(), static_cast<int>(rows.size()));
+    if (!comm_.isRoot()) return;
+    std::vector<int> order(static_cast<std::size_t>(n));
+    for (int k = 0; k < n; ++k) order[static_cast<std::size_t>(k)] = k;
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return rows[a * kCols] > rows[b * kCols]; });
+    double mean = 0;
+    for (int k = 0; k < n; ++k) mean += rows[static_cast<std::size_t>(k) * kCols];
+    mean /= n;
+    std::printf("amalgam: ranks by compute [s/step]: max %.4e  mean %.4e  min %.4e  (max/mean %.3f)\n",
+                rows[order.front() * kCols], mean, rows[order.back() * kCols],
+                mean > 0 ? rows[order.front() * kCols] / mean : 1.0);
+    // the three slowest and the fastest rank
+    const int show = std::min(n, 4);
+    for (int j = 0; j < show; ++j) {
+        const int k = j < show - 1 ? order[static_cast<std::size_t>(j)] : order.back();
+        const double* q = rows.data() + static_cast<std::size_t>(k) * kCols;
+        std::printf("amalgam:   rank %4d compute %.4e comm %.4e | fluid %.0f wall %.0f solid %.0f ghosts %.0f | "
+                    "per step: grid %.3e walls %.3e forces %.3e solid %.3e halo+domain %.3e\n",
+                    k, q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8], q[9], q[10]);
+    }
 }
 
 } // namespace amalgam

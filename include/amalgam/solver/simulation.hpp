@@ -146,6 +146,9 @@ public:
     long overlappedVisits() const { return overlapped_; }
     //! Collective.
     ParallelSummary parallelSummary() const;
+    //! Rank 0 prints the spread of compute time over ranks and the slowest ranks' particles,
+    //! ghosts and stage times (end of run(), several ranks). Collective.
+    void rankReport() const;
 
     //! Stages, exposed for tests and the GPU backend's comparisons.
     //! Migration (+ rebalancing), owned sort, ghost rebuild.
