@@ -214,13 +214,20 @@ parallel:                # MPI domain decomposition (one box per rank, recursive
                          # the rest after it (same results, bitwise). Default true. true | false
 
 gpu:                     # how the CUDA kernels run (amalgam --device cuda; the CPU path ignores it)
-  loop: queued           # thread mapping of the fluid force pass: queued (cell tasks, pairs queued
-                         # per lane), packed (queued, pairs read interleaved copies: +48 B per
-                         # particle in single, +96 in double), tasks (cell tasks), plain (one thread
-                         # per particle). Solid decks: plain = per particle, else cell tasks.
-                         # Default queued. queued | packed | tasks | plain
+  loop: auto             # thread mapping of the fluid force pass: auto (packed in a single
+                         # precision build, queued in double: the faster of the two), queued (cell
+                         # tasks, pairs queued per lane), packed (queued, pairs read interleaved
+                         # copies: +48 B per particle in single, +96 in double), tasks (cell
+                         # tasks), plain (one thread per particle). Solid decks: plain = per
+                         # particle, else cell tasks. Default auto. auto | queued | packed | tasks | plain
   fast_math: false       # kernels with approximate division and square root (single precision
                          # builds; in double the same code). Default false. true | false
+  kind_tasks: true       # cell tasks of one kind's slots (walls apart from the rest): the same
+                         # results, ~13 B per particle. Default true. true | false
+  queued_solid: true     # a solid deck's force pass queues each lane's neighbours: the same
+                         # results, faster. Default true. true | false
+  chunked_reorder: true  # scenes up to 2^19 particles reorder fields eight per launch (64 B per
+                         # particle of scratch): the same results. Default true. true | false
 
 checks:                  # safety checks that stop a run going wrong
   max_density_deviation: 0.5   # stop if |rho/rho0 - 1| exceeds this anywhere (solids with tension

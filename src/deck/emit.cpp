@@ -219,10 +219,13 @@ std::string resolvedYaml(const Config& c) {
        << "  wall_cost: " << formatReal(c.parallel.wall_cost) << "\n"
        << "  measure_cost: " << deck::boolText(c.parallel.measure_cost) << "\n"
        << "  overlap: " << deck::boolText(c.parallel.overlap) << "\n";
-    static const char* const loops[] = {"queued", "packed", "tasks", "plain"};
+    static const char* const loops[] = {"auto", "queued", "packed", "tasks", "plain"};
     os << "gpu:\n"
        << "  loop: " << loops[static_cast<int>(c.gpu.loop)] << "\n"
-       << "  fast_math: " << deck::boolText(c.gpu.fast_math) << "\n";
+       << "  fast_math: " << deck::boolText(c.gpu.fast_math) << "\n"
+       << "  kind_tasks: " << deck::boolText(c.gpu.kind_tasks) << "\n"
+       << "  queued_solid: " << deck::boolText(c.gpu.queued_solid) << "\n"
+       << "  chunked_reorder: " << deck::boolText(c.gpu.chunked_reorder) << "\n";
     os << "checks:\n"
        << "  max_density_deviation: " << formatReal(c.checks.max_density_deviation) << "\n"
        << "  min_dt_ratio: " << formatReal(c.checks.min_dt_ratio) << "\n"

@@ -835,8 +835,11 @@ Config buildConfig(const Context& ctx, const DNode& root) {
     // gpu
     {
         Section gs = top.sub("gpu", false);
-        cfg.gpu.loop = static_cast<GpuConfig::Loop>(gs.choice("loop", {"queued", "packed", "tasks", "plain"}, 0));
+        cfg.gpu.loop = static_cast<GpuConfig::Loop>(gs.choice("loop", {"auto", "queued", "packed", "tasks", "plain"}, 0));
         cfg.gpu.fast_math = gs.boolean("fast_math", cfg.gpu.fast_math);
+        cfg.gpu.kind_tasks = gs.boolean("kind_tasks", cfg.gpu.kind_tasks);
+        cfg.gpu.queued_solid = gs.boolean("queued_solid", cfg.gpu.queued_solid);
+        cfg.gpu.chunked_reorder = gs.boolean("chunked_reorder", cfg.gpu.chunked_reorder);
         gs.finish();
     }
 

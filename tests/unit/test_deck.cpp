@@ -163,6 +163,9 @@ void requireSameConfig(const Config& a, const Config& b) {
     REQUIRE(a.parallel.measure_cost == b.parallel.measure_cost);
     REQUIRE(a.gpu.loop == b.gpu.loop);
     REQUIRE(a.gpu.fast_math == b.gpu.fast_math);
+    REQUIRE(a.gpu.kind_tasks == b.gpu.kind_tasks);
+    REQUIRE(a.gpu.queued_solid == b.gpu.queued_solid);
+    REQUIRE(a.gpu.chunked_reorder == b.gpu.chunked_reorder);
 }
 
 //! Key paths of a YAML tree in the pattern form of deckKeyPaths().
@@ -800,22 +803,38 @@ TEST_CASE("deck: solid materials, presets, fixed bodies and the stiffness limit"
     CHECK(st.key_path == "materials.jelly.solid");
 }
 
-TEST_CASE("deck: gpu.loop and gpu.fast_math choose the CUDA kernels; defaults queued, false", "[deck]") {
+TEST_CASE("deck: the gpu section chooses the CUDA kernels; defaults auto, false, true, true, true", "[deck]") {
     const Config d = loadDeckFromString(kBase, "deck.yaml");
-    CHECK(d.gpu.loop == GpuConfig::Loop::Queued);
+    CHECK(d.gpu.loop == GpuConfig::Loop::Auto);
     CHECK_FALSE(d.gpu.fast_math);
-    const Config c = loadDeckFromString(kBase + "gpu: {loop: packed, fast_math: true}\n", "deck.yaml");
+    CHECK(d.gpu.kind_tasks);
+    CHECK(d.gpu.queued_solid);
+    CHECK(d.gpu.chunked_reorder);
+    CHECK(d.resolved_yaml.find("gpu:\n  loop: auto\n  fast_math: false\n  kind_tasks: true\n  queued_solid: true\n"
+                               "  chunked_reorder: true\n") != std::string::npos);
+    const Config c = loadDeckFromString(
+        kBase + "gpu: {loop: packed, fast_math: true, kind_tasks: false, queued_solid: false, chunked_reorder: false}\n",
+        "deck.yaml");
     CHECK(c.gpu.loop == GpuConfig::Loop::Packed);
     CHECK(c.gpu.fast_math);
-    CHECK(c.resolved_yaml.find("gpu:\n  loop: packed\n  fast_math: true\n") != std::string::npos);
+    CHECK_FALSE(c.gpu.kind_tasks);
+    CHECK_FALSE(c.gpu.queued_solid);
+    CHECK_FALSE(c.gpu.chunked_reorder);
+    CHECK(c.resolved_yaml.find("gpu:\n  loop: packed\n  fast_math: true\n  kind_tasks: false\n  queued_solid: false\n"
+                               "  chunked_reorder: false\n") != std::string::npos);
     const Config r = loadDeckFromString(c.resolved_yaml, "resolved.yaml");
     CHECK(r.gpu.loop == GpuConfig::Loop::Packed);
     CHECK(r.gpu.fast_math);
+    CHECK_FALSE(r.gpu.kind_tasks);
+    CHECK_FALSE(r.gpu.queued_solid);
+    CHECK_FALSE(r.gpu.chunked_reorder);
     CHECK(loadDeckFromString(kBase, "deck.yaml", {"gpu.loop=plain"}).gpu.loop == GpuConfig::Loop::Plain);
     CHECK(loadDeckFromString(kBase, "deck.yaml", {"gpu.loop=tasks"}).gpu.loop == GpuConfig::Loop::Tasks);
+    CHECK(loadDeckFromString(kBase, "deck.yaml", {"gpu.loop=queued"}).gpu.loop == GpuConfig::Loop::Queued);
     CHECK(errorOf(kBase + "gpu: {loop: packd}\n").message ==
-          "gpu.loop must be one of queued, packed, tasks, plain; got 'packd' (did you mean 'packed'?)");
+          "gpu.loop must be one of auto, queued, packed, tasks, plain; got 'packd' (did you mean 'packed'?)");
     const DeckError e = errorOf(kBase + "gpu: {fastmath: true}\n");
     CHECK(e.message.find("fastmath") != std::string::npos);
     CHECK(e.message.find("fast_math") != std::string::npos);
+    CHECK(errorOf(kBase + "gpu: {kind_tasks: 3}\n").message.find("gpu.kind_tasks") != std::string::npos);
 }

@@ -141,14 +141,28 @@ struct ChecksConfig {
 
 //! gpu: how the CUDA kernels run (used with --device cuda; the CPU path ignores it)
 struct GpuConfig {
-    //! gpu.loop: thread mapping of the fluid force pass: "queued" (default), "packed" (queued
-    //! pairs read interleaved copies: faster gathers, +48 B per particle in single, +96 in
-    //! double), "tasks" (cell tasks, no queue) or "plain" (one thread per particle). Solid decks
-    //! run their own force pass (per particle for "plain", cell tasks otherwise).
-    enum class Loop { Queued, Packed, Tasks, Plain } loop{Loop::Queued};
+    //! gpu.loop: thread mapping of the fluid force pass: "auto" (default: packed in a single
+    //! precision build, queued in double, the faster of the two on an H200 at 1M and 5M
+    //! particles), "queued" (cell tasks, each lane's pairs queued), "packed" (queued pairs read
+    //! interleaved copies: +48 B per particle in single, +96 in double), "tasks" (cell tasks, no
+    //! queue) or "plain" (one thread per particle). Solid decks run their own force pass (per
+    //! particle for "plain", cell tasks otherwise).
+    enum class Loop { Auto, Queued, Packed, Tasks, Plain } loop{Loop::Auto};
     //! gpu.fast_math: the neighbour and solid kernels built with approximate division and
     //! square root (single precision only; in double it is the same code)
     bool fast_math{false};
+    //! gpu.kind_tasks: the cell-task passes walk tasks of one kind's slots (walls for the wall
+    //! pass, the rest for density and forces) instead of tasks of all slots: the same sums,
+    //! the same bits, about 13 B per particle (StepperOptions::kind_tasks)
+    bool kind_tasks{true};
+    //! gpu.queued_solid: a solid deck's fused force pass queues each lane's neighbours (the
+    //! fluid's queued loop) instead of the pair body under the cut-off test; the same bits
+    //! (StepperOptions::queued_solid)
+    bool queued_solid{true};
+    //! gpu.chunked_reorder: scenes up to 2^19 particles reorder their fields at each rebuild
+    //! eight per launch (small scenes are launch-bound), through 64 B per particle of scratch;
+    //! the same bits (StepperOptions::fused_gather_max)
+    bool chunked_reorder{true};
 };
 
 struct Config {

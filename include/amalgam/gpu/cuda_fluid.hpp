@@ -138,26 +138,30 @@ struct StepperOptions {
     //! Capacities up to this many particles reorder their fields at each rebuild in chunks of
     //! eight per launch, through a chunk scratch of 64 bytes per particle (small scenes are
     //! launch-bound: a solid deck gathers about 40 fields). Above it, one launch per field and
-    //! no extra memory. 0 (default until it has run on a GPU): always per field. The tests
-    //! compare kChunkedReorderMax against 0, bitwise.
+    //! no extra memory. 0 here (the reference the tests compare kChunkedReorderMax against,
+    //! bitwise); the app passes kChunkedReorderMax (deck gpu.chunked_reorder, default true:
+    //! 5-10 % faster on the Table 2 scenes, H200).
     std::size_t fused_gather_max{0};
     //! The cell-task modes: the wall pass walks tasks of each cell's wall slots, the density and
     //! force passes (a solid deck's fused force pass) tasks of its other slots. One split, built
     //! at each rebuild, about 13 B a particle; instead of tasks of all slots, where the skipped
     //! kind's lanes idle. The same per-particle sums in the same order, so the same bits
-    //! (tested). false (default until it has run on a GPU): all-slot tasks.
+    //! (tested). false here (the tests' reference); the app turns it on (gpu.kind_tasks, default
+    //! true: 1.16x / 1.11x on the SPHERIC benchmark at 1M / 5M particles with packed, H200).
     bool kind_tasks{false};
     //! The cell-task modes on a solid deck: the fused force pass queues each lane's neighbours
     //! and evaluates them with most lanes busy (the fluid's queued loop), instead of the pair
     //! body under the cut-off test. The same pairs in the same order (tested bitwise). false
-    //! (default until it has run on a GPU): the plain cell-task loop.
+    //! here (the tests' reference): the plain cell-task loop; the app turns it on (gpu.queued_solid,
+    //! default true: 1.2-1.35x on the Table 2 scenes, H200).
     bool queued_solid{false};
     //! The cell-task modes on a solid deck: the correction and fused force passes split each
     //! task's neighbour loops over this many warps of a block (1: off; 2, 4 or kSolidSplitMax),
     //! each taking every split-th candidate of a row, and add the parts in order. For small
     //! scenes, whose few tasks leave most of the GPU idle. The sums are added in another order than the
     //! CPU's (tested against the CPU at the GPU tolerance, not bitwise). Overrides
-    //! queued_solid. 1 (default until it has run on a GPU): off.
+    //! queued_solid. 1 (default): off; measured 1.05-1.15x on the Table 2 scenes at the paper's
+    //! counts, behind queued_solid, and slower at 10x (H200).
     std::uint32_t solid_split{1};
     //! The queued loops (the fluid force pass's queued and packed modes, queued_solid): when a
     //! lane's queue of neighbours is nearly full, every lane evaluates up to this many of its
