@@ -1095,7 +1095,7 @@ void Simulation::rankReport() const {
     // for its particles (the cost model misses something) or for waiting (communication)
     const int n = comm_.size();
     if (n < 2) return;
-    constexpr int kCols = 11;
+    constexpr int kCols = 12;
     std::vector<double> rows(static_cast<std::size_t>(n) * kCols, 0.0);
     double* r = rows.data() + static_cast<std::size_t>(comm_.rank()) * kCols;
     const double steps = static_cast<double>(std::max<long>(1, steps_this_run_));
@@ -1105,9 +1105,24 @@ void Simulation::rankReport() const {
         const int k = p_.kind[i];
         kinds[static_cast<std::size_t>(k == kFluid ? 0 : (k == kBoundary ? 1 : 2))] += 1;
     }
+    // the work of the force pass: fluid pairs within the support, on the last index (the CPU
+    // path's; one sweep, at the end of the run)
+    double pairs = 0;
+    if (!gpu_ && cells_.sortedSlots().size() == p_.n_owned + p_.n_ghost) {
+        const CellGridView g = cells_.indexView();
+        const real *xs = cells_.sortedX(), *ys = cells_.sortedY(), *zs = cells_.sortedZ();
+        const long no = static_cast<long>(p_.n_owned);
+#pragma omp parallel for schedule(static) reduction(+ : pairs)
+        for (long ii = 0; ii < no; ++ii) {
+            const auto i = static_cast<std::uint32_t>(ii);
+            if (p_.kind[i] != kFluid) continue;
+            forEachNeighborAt(g, xs, ys, zs, p_.x[i], p_.y[i], p_.z[i], i, fp_.support2,
+                              [&](std::uint32_t, const Vec3&, real) { pairs += 1; });
+        }
+    }
     const double v[kCols] = {(step_time_ - step_comm_) / steps, step_comm_ / steps, kinds[0], kinds[1], kinds[2],
                              static_cast<double>(ghosts), t_.grid / steps, t_.wall / steps, t_.forces / steps,
-                             t_.solid / steps, (t_.halo + t_.domain) / steps};
+                             t_.solid / steps, (t_.halo + t_.domain) / steps, pairs};
     std::copy(v, v + kCols, r);
     comm_.sumInPlace(rows.data(), static_cast<int>(rows.size()));
     if (!comm_.isRoot()) return;
@@ -1117,17 +1132,25 @@ void Simulation::rankReport() const {
     double mean = 0;
     for (int k = 0; k < n; ++k) mean += rows[static_cast<std::size_t>(k) * kCols];
     mean /= n;
-    std::printf("amalgam: ranks by compute [s/step]: max %.4e  mean %.4e  min %.4e  (max/mean %.3f)\n",
+    double pmax = 0, psum = 0;
+    for (int k = 0; k < n; ++k) {
+        pmax = std::max(pmax, rows[static_cast<std::size_t>(k) * kCols + 11]);
+        psum += rows[static_cast<std::size_t>(k) * kCols + 11];
+    }
+    std::printf("amalgam: ranks by compute [s/step]: max %.4e  mean %.4e  min %.4e  (max/mean %.3f); fluid pairs "
+                "max/mean %.3f\n",
                 rows[order.front() * kCols], mean, rows[order.back() * kCols],
-                mean > 0 ? rows[order.front() * kCols] / mean : 1.0);
+                mean > 0 ? rows[order.front() * kCols] / mean : 1.0, psum > 0 ? pmax * n / psum : 1.0);
     // the three slowest and the fastest rank
     const int show = std::min(n, 4);
     for (int j = 0; j < show; ++j) {
         const int k = j < show - 1 ? order[static_cast<std::size_t>(j)] : order.back();
         const double* q = rows.data() + static_cast<std::size_t>(k) * kCols;
         std::printf("amalgam:   rank %4d compute %.4e comm %.4e | fluid %.0f wall %.0f solid %.0f ghosts %.0f | "
-                    "per step: grid %.3e walls %.3e forces %.3e solid %.3e halo+domain %.3e\n",
-                    k, q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8], q[9], q[10]);
+                    "per step: grid %.3e walls %.3e forces %.3e solid %.3e halo+domain %.3e | fluid pairs %.4e "
+                    "(%.1f per fluid particle, forces %.3e s per pair)\n",
+                    k, q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8], q[9], q[10], q[11],
+                    q[2] > 0 ? q[11] / q[2] : 0.0, q[11] > 0 ? q[8] / q[11] : 0.0);
     }
 }
 
