@@ -1089,12 +1089,11 @@ int Simulation::run() {
     return code;
 }
 
-void Simulation::rankReport() const {
+void Simulation::rankReport() {
     // one row per rank, summed into place (each rank fills its own row): the spread of the
     // compute time (step less communication) over ranks says whether the slowest rank is slow
     // for its particles (the cost model misses something) or for waiting (communication)
     const int n = comm_.size();
-    if (n < 2) return;
     constexpr int kCols = 12;
     std::vector<double> rows(static_cast<std::size_t>(n) * kCols, 0.0);
     double* r = rows.data() + static_cast<std::size_t>(comm_.rank()) * kCols;
@@ -1105,10 +1104,12 @@ void Simulation::rankReport() const {
         const int k = p_.kind[i];
         kinds[static_cast<std::size_t>(k == kFluid ? 0 : (k == kBoundary ? 1 : 2))] += 1;
     }
-    // the work of the force pass: fluid pairs within the support, on the last index (the CPU
-    // path's; one sweep, at the end of the run)
+    // the work of the force pass: fluid pairs within the support, on an index of the final
+    // state (the CPU path's; a rebalance after the last step may have moved particles): one
+    // index and one sweep, at the end of the run
     double pairs = 0;
-    if (!gpu_ && cells_.sortedSlots().size() == p_.n_owned + p_.n_ghost) {
+    if (!gpu_) {
+        rebuildNeighbors();
         const CellGridView g = cells_.indexView();
         const real *xs = cells_.sortedX(), *ys = cells_.sortedY(), *zs = cells_.sortedZ();
         const long no = static_cast<long>(p_.n_owned);
@@ -1132,15 +1133,24 @@ void Simulation::rankReport() const {
     double mean = 0;
     for (int k = 0; k < n; ++k) mean += rows[static_cast<std::size_t>(k) * kCols];
     mean /= n;
-    double pmax = 0, psum = 0;
+    // fluid pairs per rank and the force pass's seconds per pair (all ranks; min and max over
+    // the ranks with pairs)
+    double pmax = 0, psum = 0, fsum = 0, cmin = 0, cmax = 0;
     for (int k = 0; k < n; ++k) {
-        pmax = std::max(pmax, rows[static_cast<std::size_t>(k) * kCols + 11]);
-        psum += rows[static_cast<std::size_t>(k) * kCols + 11];
+        const double* q = rows.data() + static_cast<std::size_t>(k) * kCols;
+        pmax = std::max(pmax, q[11]);
+        psum += q[11];
+        fsum += q[8];
+        if (q[11] <= 0) continue;
+        const double c = q[8] / q[11];
+        cmin = cmin > 0 ? std::min(cmin, c) : c;
+        cmax = std::max(cmax, c);
     }
     std::printf("amalgam: ranks by compute [s/step]: max %.4e  mean %.4e  min %.4e  (max/mean %.3f); fluid pairs "
-                "max/mean %.3f\n",
+                "max/mean %.3f; forces per pair %.4e s (ranks %.4e to %.4e)\n",
                 rows[order.front() * kCols], mean, rows[order.back() * kCols],
-                mean > 0 ? rows[order.front() * kCols] / mean : 1.0, psum > 0 ? pmax * n / psum : 1.0);
+                mean > 0 ? rows[order.front() * kCols] / mean : 1.0, psum > 0 ? pmax * n / psum : 1.0,
+                psum > 0 ? fsum / psum : 0.0, cmin, cmax);
     // the three slowest and the fastest rank
     const int show = std::min(n, 4);
     for (int j = 0; j < show; ++j) {

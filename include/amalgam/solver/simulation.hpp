@@ -147,8 +147,8 @@ public:
     //! Collective.
     ParallelSummary parallelSummary() const;
     //! Rank 0 prints the spread of compute time over ranks and the slowest ranks' particles,
-    //! ghosts and stage times (end of run(), several ranks). Collective.
-    void rankReport() const;
+    //! ghosts, stage times and fluid pairs (end of run(); one row on one rank). Collective.
+    void rankReport();
 
     //! Stages, exposed for tests and the GPU backend's comparisons.
     //! Migration (+ rebalancing), owned sort, ghost rebuild.
