@@ -235,7 +235,33 @@ int DomainComm::ownerOf(const Vec3& x) const { return impl_->owner(x); }
 double DomainComm::weightOf(const Particles& p, std::size_t i) const {
     if (p.kind.size() <= i) return 1.0;
     const int k = p.kind[i];
-    return k >= 0 && k < static_cast<int>(opt_.kind_weight.size()) ? opt_.kind_weight[static_cast<std::size_t>(k)] : 1.0;
+    const double w =
+        k >= 0 && k < static_cast<int>(opt_.kind_weight.size()) ? opt_.kind_weight[static_cast<std::size_t>(k)] : 1.0;
+    return w * workFactor(p, i);
+}
+
+double DomainComm::workFactor(const Particles& p, std::size_t i) const {
+    if (!work_on_ || !workValid(p) || i >= p.n_owned || p.kind.size() <= i) return 1.0;
+    const int k = p.kind[i];
+    if (k < 0 || k >= static_cast<int>(work_mean_.size())) return 1.0;
+    return (static_cast<double>((*work_)[i]) + 1.0) / (work_mean_[static_cast<std::size_t>(k)] + 1.0);
+}
+
+void DomainComm::refreshWorkMeans(const Particles& p) const {
+    // sums and counts per kind, and the ranks that have work: one reduction
+    std::array<double, 9> s{};
+    const bool here = workValid(p);
+    if (here)
+        for (std::size_t i = 0; i < p.n_owned; ++i) {
+            const int k = p.kind[i];
+            if (k < 0 || k >= 4) continue;
+            s[static_cast<std::size_t>(k)] += static_cast<double>((*work_)[i]);
+            s[static_cast<std::size_t>(4 + k)] += 1;
+        }
+    s[8] = here ? 1 : 0;
+    comm_.sumInPlace(s.data(), static_cast<int>(s.size()));
+    work_on_ = s[8] == static_cast<double>(comm_.size());
+    for (std::size_t k = 0; k < 4; ++k) work_mean_[k] = s[4 + k] > 0 ? s[k] / s[4 + k] : 0.0;
 }
 
 double DomainComm::load(const Particles& p) const {
@@ -245,6 +271,7 @@ double DomainComm::load(const Particles& p) const {
 }
 
 double DomainComm::imbalance(const Particles& p) const {
+    refreshWorkMeans(p);
     const double w = load(p);
     const double mx = comm_.max(w);
     const double mean = comm_.sum(w) / comm_.size();
@@ -260,6 +287,7 @@ double DomainComm::particleImbalance(const Particles& p) const {
 
 // ------------------------------------------------------------------------------------ RCB
 void DomainComm::decompose(const Particles& p) {
+    refreshWorkMeans(p);
     Timer timer(&stats_.time, &stats_.time_balance);
     Impl& I = *impl_;
     const int dim = opt_.dim;
@@ -426,6 +454,9 @@ bool DomainComm::migrate(Particles& p, bool rebalance) {
         const int dim = opt_.dim;
         I.updateActive(p);
         const std::size_t n = p.n_owned;
+        // the particles' work travels with them when every rank keeps it; else it is dropped
+        const bool carry = comm_.allTrue(workValid(p));
+        if (work_ && !carry) work_->clear();
         p.n_ghost = 0;
         I.resizeActive(p, n);
         n_ghost_ = 0;
@@ -451,7 +482,8 @@ bool DomainComm::migrate(Particles& p, bool rebalance) {
         std::vector<int> scount(static_cast<std::size_t>(P), 0), rcount(static_cast<std::size_t>(P), 0);
         for (int r = 0; r < P; ++r) scount[static_cast<std::size_t>(r)] = static_cast<int>(out[static_cast<std::size_t>(r)].size());
         MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, I.comm);
-        const auto fields = I.selectFields(p, kGroupAll);
+        auto fields = I.selectFields(p, kGroupAll);
+        if (carry) fields.push_back({reinterpret_cast<char*>(work_->data()), sizeof(real), -1});
         const std::size_t bpe = Impl::bytesPerEntry(fields);
         std::vector<std::vector<char>> sbuf(static_cast<std::size_t>(P)), rbuf(static_cast<std::size_t>(P));
         std::vector<MPI_Request> reqs;
@@ -481,11 +513,17 @@ bool DomainComm::migrate(Particles& p, bool rebalance) {
         if (keep.size() != n) {
             std::vector<std::size_t> perm(keep.begin(), keep.end());
             p.permute(perm);
+            if (carry)
+                for (std::size_t k = 0; k < keep.size(); ++k) (*work_)[k] = (*work_)[keep[k]];
         }
         const std::size_t nk = keep.size();
         if (!reqs.empty()) MPI_Waitall(static_cast<int>(reqs.size()), reqs.data(), MPI_STATUSES_IGNORE);
         I.resizeActive(p, nk + nrecv);
-        const auto dst = I.selectFields(p, kGroupAll); // the resize moved the arrays
+        auto dst = I.selectFields(p, kGroupAll); // the resize moved the arrays
+        if (carry) {
+            work_->resize(nk + nrecv);
+            dst.push_back({reinterpret_cast<char*>(work_->data()), sizeof(real), -1});
+        }
         std::size_t at = nk;
         for (int r = 0; r < P; ++r) {
             const auto c = static_cast<std::size_t>(rcount[static_cast<std::size_t>(r)]);

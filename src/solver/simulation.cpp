@@ -87,6 +87,7 @@ Simulation::Simulation(const Config& cfg, const Communicator& comm) : cfg_(cfg),
     kind_weight_ = {1.0, double(cfg_.parallel.wall_cost), 1.0, 1.0};
     dopt.kind_weight = kind_weight_;
     dom_ = std::make_unique<DomainComm>(comm_, dopt);
+    dom_->setParticleWork(&work_);
     overlap_ = cfg_.parallel.overlap && comm_.size() > 1;
     writer_ = std::make_unique<ParticleWriter>(cfg_, comm_);
 }
@@ -148,6 +149,7 @@ void Simulation::startGpu() {
     opt.device_mpi = comm_.size() > 1 && Communicator::cudaAwareMpi();
     opt.grid_margin = grid_margin_; // periodic images have cells of their own, as on the CPU
     gpu_ = std::make_unique<gpu::CudaFluidStepper>(cfg_, fp_, opt);
+    work_.clear(); // the GPU passes count no pairs: the decomposition weighs kinds alone
     uploadToGpu();
     host_fresh_ = true;
     // the checked state the GPU starts from is the first last good state
@@ -323,6 +325,12 @@ void Simulation::redistributeWith(real skin) {
     const double t0 = now();
     dom_->migrate(p_, /*rebalance=*/true);
     cells_.sortOwned(p_);
+    if (work_.size() == p_.n_owned) {
+        const std::vector<std::size_t>& perm = cells_.lastPermutation();
+        std::vector<real> w(work_.size());
+        for (std::size_t k = 0; k < w.size(); ++k) w[k] = work_[perm[k]];
+        work_.swap(w);
+    }
     skin_used_ = skin;
     dom_->setGhostWidth(fp_.kernel.support() + skin_used_);
     dom_->rebuildGhosts(p_);
@@ -416,6 +424,8 @@ void Simulation::rebuildNeighbors() {
     refreshGhosts(kIndexGhostReads);
     const double t0 = now();
     cells_.index(p_);
+    // the passes of this index count each particle's pairs into work_ (CPU path)
+    if (!gpu_ && work_.size() != p_.n_owned) work_.assign(p_.n_owned, real(0));
     if (overlap_) {
         // once per index, for every pass of it (sweepOwned): no ghost lies within the support of
         // a particle this far from every face with a neighbour behind it, since ghosts sat
@@ -481,12 +491,18 @@ void Simulation::computeWalls() {
     const std::uint8_t* wet = wet_cells_.data();
     wet_fresh_ = true;
     t_.wall += now() - t0;
+    real* work = work_.size() == p_.n_owned ? work_.data() : nullptr;
     sweepOwned(kWallGhostReads, t_.wall, [&](std::uint32_t i) {
         if (p_.kind[i] != kBoundary) return;
         WallAccum acc;
+        std::uint32_t pairs = 0;
         if (anyNeighborCellFlagged(g, wet, V.x[i], V.y[i], V.z[i]))
             forEachNeighborAt(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, fp_.support2,
-                              [&](std::uint32_t j, const Vec3& xij, real r2) { wallPair(fp_, V, j, xij, r2, acc); });
+                              [&](std::uint32_t j, const Vec3& xij, real r2) {
+                                  wallPair(fp_, V, j, xij, r2, acc);
+                                  ++pairs;
+                              });
+        if (work) work[i] = static_cast<real>(pairs);
         const WallState s = wallFinish(fp_, acc, Vec3{p_.vx[i], p_.vy[i], p_.vz[i]}, Vec3{0, 0, 0}, p_.material[i]);
         p_.p[i] = s.p;
         p_.rho[i] = s.rho;
@@ -529,6 +545,7 @@ void Simulation::computeForces(double dt) {
     const FluidView V = view();
     const CellGridView g = cells_.indexView();
     const real *xs = cells_.sortedX(), *ys = cells_.sortedY(), *zs = cells_.sortedZ();
+    real* work = work_.size() == p_.n_owned ? work_.data() : nullptr;
     sweepOwned(kForceGhostReads, t_.forces, [&](std::uint32_t i) {
         if (p_.kind[i] != kFluid) {
             p_.ax[i] = p_.ay[i] = p_.az[i] = 0;
@@ -537,8 +554,13 @@ void Simulation::computeForces(double dt) {
         }
         FluidAccum acc;
         const FluidPoint I = fluidPoint(fp_, V, i);
+        std::uint32_t pairs = 0;
         forEachNeighborAt(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, fp_.support2,
-                          [&](std::uint32_t j, const Vec3& xij, real r2) { fluidPair(fp_, V, I, j, xij, r2, acc); });
+                          [&](std::uint32_t j, const Vec3& xij, real r2) {
+                              fluidPair(fp_, V, I, j, xij, r2, acc);
+                              ++pairs;
+                          });
+        if (work) work[i] = static_cast<real>(pairs);
         p_.ax[i] = acc.a.x + fp_.g.x;
         p_.ay[i] = acc.a.y + fp_.g.y;
         p_.az[i] = cfg_.domain.dim == 3 ? acc.a.z + fp_.g.z : 0;
@@ -903,10 +925,13 @@ void Simulation::balanceByMeasuredCost() {
         return;
     }
     if (cost_steps_ < (cost_fits_ == 0 ? 3 : 50)) return; // every rank counts the same steps
+    // each kind's particles weighed by their work (pairs against the kind's mean; 1 without
+    // it): the fitted weights are then per unit of that work
+    dom_->refreshWorkMeans(p_);
     std::array<double, kCostKinds> n{};
     for (std::size_t i = 0; i < p_.n_owned; ++i) {
         const int k = p_.kind[i];
-        if (k >= 0 && k < kCostKinds) n[static_cast<std::size_t>(k)] += 1;
+        if (k >= 0 && k < kCostKinds) n[static_cast<std::size_t>(k)] += dom_->workFactor(p_, i);
     }
     CostSums s;
     s.add(n, cost_compute_ / static_cast<double>(cost_steps_));

@@ -167,6 +167,54 @@ TEST_CASE("migration keeps every particle, every field and the total mass", "[mp
     }
 }
 
+TEST_CASE("the particles' work moves with them and weighs the bisection", "[mpi][core]") {
+    // a 2D cloud whose left half carries 9 times the work of the right half (the pairs a
+    // force pass would have counted): the cut by work puts fewer particles on the ranks of
+    // the left, and after random moves and migrations each particle still carries its own
+    Communicator comm;
+    const int dim = 2;
+    const Vec3 lo{0, 0, 0}, hi{2, 1, 0};
+    const std::size_t n = 6000;
+    Particles p = randomCloud(n, dim, lo, hi, 31u, comm.size(), comm.rank());
+    auto workOf = [](const Particles& q, std::size_t i) { return q.x[i] < 1 ? real(89) : real(9); };
+    std::vector<real> work(p.n_owned);
+    for (std::size_t i = 0; i < p.n_owned; ++i) work[i] = workOf(p, i);
+    DomainComm dom(comm, options(dim, lo, hi, false, 0.05));
+    dom.setParticleWork(&work);
+    dom.decompose(p);
+    dom.migrate(p);
+    // weighed by the work, (w + 1) / (mean + 1): 9 : 1 between the halves
+    MPI_CHECK(dom.imbalance(p) < 1.05);
+    bool carried = work.size() == p.n_owned;
+    for (std::size_t i = 0; carried && i < p.n_owned; ++i) carried = work[i] == workOf(p, i);
+    MPI_CHECK(carried);
+    if (comm.size() > 1) {
+        // by count alone the ranks would be far apart
+        MPI_CHECK(dom.particleImbalance(p) > 1.3);
+    }
+    std::mt19937_64 rng(500u + comm.rank());
+    std::uniform_real_distribution<double> u(-0.05, 0.05);
+    for (int round = 0; round < 4; ++round) {
+        // move within each half, so that every particle's work stays that of its half
+        for (std::size_t i = 0; i < p.n_owned; ++i) {
+            const real a = p.x[i] < 1 ? real(0) : real(1);
+            p.x[i] = std::min(std::max(p.x[i] + static_cast<real>(u(rng)), a), std::nextafter(a + 1, a));
+            p.y[i] = std::min(std::max(p.y[i] + static_cast<real>(u(rng)), real(0)), std::nextafter(real(1), real(0)));
+        }
+        dom.migrate(p, true);
+        carried = work.size() == p.n_owned;
+        for (std::size_t i = 0; carried && i < p.n_owned; ++i) carried = work[i] == workOf(p, i);
+        MPI_CHECK(carried);
+        MPI_CHECK(static_cast<std::size_t>(comm.sum(static_cast<std::int64_t>(p.n_owned))) == n);
+        MPI_CHECK(dom.imbalance(p) <= 1.1);
+    }
+    // a rank without work (here: all of them) drops it: the kind weights alone again
+    work.clear();
+    dom.migrate(p, true);
+    MPI_CHECK(work.empty());
+    MPI_CHECK(dom.workFactor(p, 0) == 1.0);
+}
+
 TEST_CASE("halo: summation density on many ranks equals one rank's for every particle", "[mpi][core]") {
     Communicator comm;
     auto solo = comm.split(comm.rank() == 0 ? 0 : 1);

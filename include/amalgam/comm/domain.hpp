@@ -95,6 +95,18 @@ public:
     void setGhostWidth(real w) { opt_.ghost_width = w; }
     //! The relative cost of each particle kind that the bisection and imbalance() weigh.
     void setKindWeights(const std::array<double, 4>& w) { opt_.kind_weight = w; }
+    //! The work of each owned particle (the pairs its neighbour passes evaluated, kept by the
+    //! caller after each pass), moved and reordered by migrate() with the particles (when it
+    //! is sized n_owned on every rank; else migrate() clears it). The bisection and
+    //! imbalance() then weigh a particle by its kind's weight times workFactor(). nullptr, or a
+    //! size other than n_owned on some rank: the kind weights alone.
+    void setParticleWork(std::vector<real>* work) { work_ = work; }
+    //! (work_i + 1) / (mean work of its kind + 1) with the means of the last refreshWorkMeans;
+    //! 1 without work.
+    double workFactor(const Particles& p, std::size_t i) const;
+    //! The means per kind of the work over all ranks, or no work if some rank lacks it
+    //! (collective; imbalance() and decompose() call it).
+    void refreshWorkMeans(const Particles& p) const;
 
     // ---- decomposition
     //! Recomputes the boxes by RCB weighted by the owned particles of every rank.
@@ -103,7 +115,8 @@ public:
     const Box& myBox() const { return boxes_[static_cast<std::size_t>(comm_.rank())]; }
     //! The rank whose box contains x (x already wrapped on periodic axes).
     int ownerOf(const Vec3& x) const;
-    //! max / mean over ranks of the load (owned particles weighted by kind_weight; collective).
+    //! max / mean over ranks of the load (owned particles weighted by kind_weight and their
+    //! work; collective).
     double imbalance(const Particles& p) const;
     //! max / mean of owned particles per rank, unweighted (collective).
     double particleImbalance(const Particles& p) const;
@@ -162,7 +175,11 @@ public:
 
 private:
     double weightOf(const Particles& p, std::size_t i) const;
+    bool workValid(const Particles& p) const { return work_ && work_->size() == p.n_owned; }
     const Communicator& comm_;
+    std::vector<real>* work_{nullptr};
+    mutable bool work_on_{false};            //!< every rank has work (last refreshWorkMeans)
+    mutable std::array<double, 4> work_mean_{};
     DomainOptions opt_;
     std::vector<Box> boxes_;
     unsigned stale_{0};

@@ -231,6 +231,10 @@ private:
     bool wet_fresh_{false};                    //!< wet_cells_ belong to the current grid
     bool overlap_{false};                      //!< parallel.overlap on several ranks, CPU steps
     std::vector<std::uint8_t> interior_;       //!< owned particle reads no ghost (set by rebuildNeighbors)
+    //! Work of each owned particle: the pairs of its last neighbour pass (fluid: the force
+    //! pass; walls: the wall pass; 0 where no pass counts, e.g. solids). The decomposition
+    //! weighs it (DomainComm::setParticleWork) and moves it with the particles. CPU path only.
+    std::vector<real> work_;
     long overlapped_{0};                       //!< particle visits run while a refresh was in flight
     real skin_{0}, skin_used_{0};
     double max_disp_{0};
