@@ -209,6 +209,10 @@ parallel:                # MPI domain decomposition (one box per rank, recursive
   measure_cost: true     # every 50 steps fit the work per particle of each kind from the ranks'
                          # measured compute times, and rebalance by it (the boxes then depend on
                          # timings; the results do not). Default true. true | false
+  balance_work: true     # CPU path: each particle also weighs its own work, the pairs its force or
+                         # wall pass evaluated, carried with it when it migrates (the boxes then
+                         # follow where the neighbours are; the results do not). Default true.
+                         # true | false
   overlap: true          # on several ranks (CPU path), the wall, force and solid passes run the
                          # particles that read no ghost while their ghost refresh is in flight,
                          # the rest after it (same results, bitwise). Default true. true | false

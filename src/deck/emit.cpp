@@ -218,6 +218,7 @@ std::string resolvedYaml(const Config& c) {
        << "  rebalance_factor: " << formatReal(c.parallel.rebalance_factor) << "\n"
        << "  wall_cost: " << formatReal(c.parallel.wall_cost) << "\n"
        << "  measure_cost: " << deck::boolText(c.parallel.measure_cost) << "\n"
+       << "  balance_work: " << deck::boolText(c.parallel.balance_work) << "\n"
        << "  overlap: " << deck::boolText(c.parallel.overlap) << "\n";
     static const char* const loops[] = {"auto", "queued", "packed", "tasks", "plain"};
     os << "gpu:\n"

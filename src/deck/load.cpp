@@ -828,6 +828,7 @@ Config buildConfig(const Context& ctx, const DNode& root) {
             pl.number("rebalance_factor", cfg.parallel.rebalance_factor, interval(1, false, kInf, true));
         cfg.parallel.wall_cost = pl.number("wall_cost", cfg.parallel.wall_cost, interval(0, true, 10, false));
         cfg.parallel.measure_cost = pl.boolean("measure_cost", cfg.parallel.measure_cost);
+        cfg.parallel.balance_work = pl.boolean("balance_work", cfg.parallel.balance_work);
         cfg.parallel.overlap = pl.boolean("overlap", cfg.parallel.overlap);
         pl.finish();
     }

@@ -87,7 +87,7 @@ Simulation::Simulation(const Config& cfg, const Communicator& comm) : cfg_(cfg),
     kind_weight_ = {1.0, double(cfg_.parallel.wall_cost), 1.0, 1.0};
     dopt.kind_weight = kind_weight_;
     dom_ = std::make_unique<DomainComm>(comm_, dopt);
-    dom_->setParticleWork(&work_);
+    if (cfg_.parallel.balance_work) dom_->setParticleWork(&work_);
     overlap_ = cfg_.parallel.overlap && comm_.size() > 1;
     writer_ = std::make_unique<ParticleWriter>(cfg_, comm_);
 }

@@ -161,6 +161,7 @@ void requireSameConfig(const Config& a, const Config& b) {
     REQUIRE(a.parallel.rebalance_factor == b.parallel.rebalance_factor);
     REQUIRE(a.parallel.wall_cost == b.parallel.wall_cost);
     REQUIRE(a.parallel.measure_cost == b.parallel.measure_cost);
+    REQUIRE(a.parallel.balance_work == b.parallel.balance_work);
     REQUIRE(a.gpu.loop == b.gpu.loop);
     REQUIRE(a.gpu.fast_math == b.gpu.fast_math);
     REQUIRE(a.gpu.kind_tasks == b.gpu.kind_tasks);

@@ -120,6 +120,10 @@ struct ParallelConfig {
     //! it, exceed rebalance_factor (the decomposition then depends on timings; the results do
     //! not, since neighbour sums run in (cell, id) order on any layout)
     bool measure_cost{true};
+    //! parallel.balance_work: on the CPU path, each particle also weighs its own work, the
+    //! pairs its force or wall pass evaluated (kind weight x (pairs + 1) / (kind mean + 1)),
+    //! carried with it through migrations; false: the kind weights alone
+    bool balance_work{true};
     //! parallel.overlap: on several ranks (CPU), the wall, force and solid passes start their
     //! ghost refresh, run the particles whose sums reach no ghost while it is in flight, then
     //! finish it and run the rest (the results are the same bits either way)
