@@ -40,7 +40,10 @@ constexpr int kNeighborBlock = 128;
 //! threads per SM), 9 keeps it at 56 registers (56 % occupancy; the shared queues allow 13
 //! blocks). Other architectures (fewer threads per SM, e.g. nvcc's default sm_75) leave the
 //! count to the compiler.
-#if defined(__CUDA_ARCH__) && (__CUDA_ARCH__ == 800 || __CUDA_ARCH__ >= 900)
+//! AMALGAM_PACKED_MIN_BLOCKS (a compile definition) overrides it, for occupancy studies.
+#if defined(AMALGAM_PACKED_MIN_BLOCKS)
+constexpr int kPackedMinBlocks = AMALGAM_PACKED_MIN_BLOCKS;
+#elif defined(__CUDA_ARCH__) && (__CUDA_ARCH__ == 800 || __CUDA_ARCH__ >= 900)
 constexpr int kPackedMinBlocks = 9;
 #else
 constexpr int kPackedMinBlocks = 1;
