@@ -1114,30 +1114,34 @@ int Simulation::run() {
     return code;
 }
 
-void Simulation::rankReport() {
-    // one row per rank, summed into place (each rank fills its own row): the spread of the
-    // compute time (step less communication) over ranks says whether the slowest rank is slow
-    // for its particles (the cost model misses something) or for waiting (communication)
+std::vector<RankRow> Simulation::rankRows() {
+    // one row per rank, summed into place (each rank fills its own row)
     const int n = comm_.size();
     constexpr int kCols = 12;
-    std::vector<double> rows(static_cast<std::size_t>(n) * kCols, 0.0);
-    double* r = rows.data() + static_cast<std::size_t>(comm_.rank()) * kCols;
+    static_assert(sizeof(RankRow) == kCols * sizeof(double), "RankRow is kCols doubles");
     const double steps = static_cast<double>(std::max<long>(1, steps_this_run_));
     const std::size_t ghosts = gpu_ ? gpu_->size() - gpu_->ownedSize() : p_.n_ghost;
-    std::array<double, 3> kinds{};
+    RankRow me;
     for (std::size_t i = 0; i < p_.n_owned; ++i) {
         const int k = p_.kind[i];
-        kinds[static_cast<std::size_t>(k == kFluid ? 0 : (k == kBoundary ? 1 : 2))] += 1;
+        (k == kFluid ? me.fluid : (k == kBoundary ? me.wall : me.solid)) += 1;
     }
-    // the work of the force pass: fluid pairs within the support, on an index of the final
-    // state (the CPU path's; a rebalance after the last step may have moved particles): one
-    // index and one sweep, at the end of the run
-    double pairs = 0;
+    me.compute = (step_time_ - step_comm_) / steps;
+    me.comm = step_comm_ / steps;
+    me.ghosts = static_cast<double>(ghosts);
+    me.grid = t_.grid / steps;
+    me.walls = t_.wall / steps;
+    me.forces = t_.forces / steps;
+    me.solid_stages = t_.solid / steps;
+    me.halo_domain = (t_.halo + t_.domain) / steps;
+    // the work of the force pass: fluid pairs within the support, on an index of the current
+    // state (the CPU path's; a rebalance after the last step may have moved particles)
     if (!gpu_) {
         rebuildNeighbors();
         const CellGridView g = cells_.indexView();
         const real *xs = cells_.sortedX(), *ys = cells_.sortedY(), *zs = cells_.sortedZ();
         const long no = static_cast<long>(p_.n_owned);
+        double pairs = 0;
 #pragma omp parallel for schedule(static) reduction(+ : pairs)
         for (long ii = 0; ii < no; ++ii) {
             const auto i = static_cast<std::uint32_t>(ii);
@@ -1145,47 +1149,53 @@ void Simulation::rankReport() {
             forEachNeighborAt(g, xs, ys, zs, p_.x[i], p_.y[i], p_.z[i], i, fp_.support2,
                               [&](std::uint32_t, const Vec3&, real) { pairs += 1; });
         }
+        me.pairs = pairs;
     }
-    const double v[kCols] = {(step_time_ - step_comm_) / steps, step_comm_ / steps, kinds[0], kinds[1], kinds[2],
-                             static_cast<double>(ghosts), t_.grid / steps, t_.wall / steps, t_.forces / steps,
-                             t_.solid / steps, (t_.halo + t_.domain) / steps, pairs};
-    std::copy(v, v + kCols, r);
-    comm_.sumInPlace(rows.data(), static_cast<int>(rows.size()));
+    std::vector<RankRow> rows(static_cast<std::size_t>(n));
+    rows[static_cast<std::size_t>(comm_.rank())] = me;
+    comm_.sumInPlace(reinterpret_cast<double*>(rows.data()), n * kCols);
+    return rows;
+}
+
+void Simulation::rankReport() {
+    // the spread of the compute time over ranks says whether the slowest rank is slow for its
+    // particles (the cost model misses something) or for waiting (communication)
+    const std::vector<RankRow> rows = rankRows();
     if (!comm_.isRoot()) return;
+    const int n = static_cast<int>(rows.size());
     std::vector<int> order(static_cast<std::size_t>(n));
     for (int k = 0; k < n; ++k) order[static_cast<std::size_t>(k)] = k;
-    std::sort(order.begin(), order.end(), [&](int a, int b) { return rows[a * kCols] > rows[b * kCols]; });
-    double mean = 0;
-    for (int k = 0; k < n; ++k) mean += rows[static_cast<std::size_t>(k) * kCols];
-    mean /= n;
-    // fluid pairs per rank and the force pass's seconds per pair (all ranks; min and max over
-    // the ranks with pairs)
-    double pmax = 0, psum = 0, fsum = 0, cmin = 0, cmax = 0;
-    for (int k = 0; k < n; ++k) {
-        const double* q = rows.data() + static_cast<std::size_t>(k) * kCols;
-        pmax = std::max(pmax, q[11]);
-        psum += q[11];
-        fsum += q[8];
-        if (q[11] <= 0) continue;
-        const double c = q[8] / q[11];
+    auto row = [&](int k) -> const RankRow& { return rows[static_cast<std::size_t>(k)]; };
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return row(a).compute > row(b).compute; });
+    double mean = 0, pmax = 0, psum = 0, fsum = 0, cmin = 0, cmax = 0;
+    for (const RankRow& q : rows) {
+        mean += q.compute;
+        pmax = std::max(pmax, q.pairs);
+        psum += q.pairs;
+        fsum += q.forces;
+        if (q.pairs <= 0) continue;
+        const double c = q.forces / q.pairs;
         cmin = cmin > 0 ? std::min(cmin, c) : c;
         cmax = std::max(cmax, c);
     }
+    mean /= n;
+    // fluid pairs per rank and the force pass's seconds per pair (all ranks; min and max over
+    // the ranks with pairs)
     std::printf("amalgam: ranks by compute [s/step]: max %.4e  mean %.4e  min %.4e  (max/mean %.3f); fluid pairs "
                 "max/mean %.3f; forces per pair %.4e s (ranks %.4e to %.4e)\n",
-                rows[order.front() * kCols], mean, rows[order.back() * kCols],
-                mean > 0 ? rows[order.front() * kCols] / mean : 1.0, psum > 0 ? pmax * n / psum : 1.0,
+                row(order.front()).compute, mean, row(order.back()).compute,
+                mean > 0 ? row(order.front()).compute / mean : 1.0, psum > 0 ? pmax * n / psum : 1.0,
                 psum > 0 ? fsum / psum : 0.0, cmin, cmax);
     // the three slowest and the fastest rank
     const int show = std::min(n, 4);
     for (int j = 0; j < show; ++j) {
         const int k = j < show - 1 ? order[static_cast<std::size_t>(j)] : order.back();
-        const double* q = rows.data() + static_cast<std::size_t>(k) * kCols;
+        const RankRow& q = row(k);
         std::printf("amalgam:   rank %4d compute %.4e comm %.4e | fluid %.0f wall %.0f solid %.0f ghosts %.0f | "
                     "per step: grid %.3e walls %.3e forces %.3e solid %.3e halo+domain %.3e | fluid pairs %.4e "
                     "(%.1f per fluid particle, forces %.3e s per pair)\n",
-                    k, q[0], q[1], q[2], q[3], q[4], q[5], q[6], q[7], q[8], q[9], q[10], q[11],
-                    q[2] > 0 ? q[11] / q[2] : 0.0, q[11] > 0 ? q[8] / q[11] : 0.0);
+                    k, q.compute, q.comm, q.fluid, q.wall, q.solid, q.ghosts, q.grid, q.walls, q.forces, q.solid_stages,
+                    q.halo_domain, q.pairs, q.fluid > 0 ? q.pairs / q.fluid : 0.0, q.pairs > 0 ? q.forces / q.pairs : 0.0);
     }
 }
 

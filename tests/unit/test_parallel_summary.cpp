@@ -1,7 +1,8 @@
 // SPDX-License-Identifier: BSD-3-Clause
 // The run summary's step times: the log behind the "late" mean (the second half of the steps,
 // past the start-up) against sums worked by hand, before and after its blocks merge; and the
-// all-steps and late means of a short run consistent with each other.
+// all-steps and late means of a short run consistent with each other; the rank report's rows
+// (particles by kind, fluid pairs) against a brute-force count.
 #include <amalgam/comm/communicator.hpp>
 #include <amalgam/deck/deck.hpp>
 #include <amalgam/solver/simulation.hpp>
@@ -69,4 +70,41 @@ TEST_CASE("the step time log's late window is the second half of the steps", "[c
     // the window is a contiguous tail: its sum is that of steps 1001 - w.steps ... 1000
     const long first = 1001 - w.steps;
     CHECK(w.seconds == Approx(0.5 * double(first + 1000) * double(w.steps)).epsilon(1e-15));
+}
+
+TEST_CASE("the rank report counts the fluid pairs within the support as a brute-force count does", "[core]") {
+    Communicator comm;
+    Simulation sim(loadDeckFromString(unittest::pool("0.08", "off"), "rank_rows.yaml"), comm);
+    sim.initialize();
+    for (int k = 0; k < 5; ++k) sim.step();
+    const std::vector<RankRow> rows = sim.rankRows();
+    REQUIRE(rows.size() == 1);
+    const RankRow& r = rows[0];
+    // every pair of a fluid particle with any other particle closer than the support (one
+    // rank, no periodic axes: no ghosts), by brute force
+    const Particles& p = sim.particles();
+    const double support2 = double(sim.fluidParams().support2);
+    double pairs = 0, fluid = 0, wall = 0;
+    for (std::size_t i = 0; i < p.n_owned; ++i) {
+        if (p.kind[i] == kBoundary) wall += 1;
+        if (p.kind[i] != kFluid) continue;
+        fluid += 1;
+        for (std::size_t j = 0; j < p.n_owned; ++j) {
+            if (j == i) continue;
+            const double dx = double(p.x[i] - p.x[j]), dy = double(p.y[i] - p.y[j]), dz = double(p.z[i] - p.z[j]);
+            if (real(dx * dx + dy * dy + dz * dz) < real(support2)) pairs += 1;
+        }
+    }
+    CHECK(r.fluid == fluid);
+    CHECK(r.wall == wall);
+    CHECK(r.solid == 0);
+    CHECK(r.ghosts == 0);
+    REQUIRE(pairs > 0);
+    CHECK(r.pairs == pairs);
+    // a fluid particle of a 2D pool at h = 2 dx has about pi (4 dx)^2 / dx^2 - 1 = 49 neighbours
+    CHECK(pairs / fluid > 25);
+    CHECK(pairs / fluid < 50);
+    CHECK(r.compute > 0);
+    CHECK(r.forces > 0);
+    CHECK(r.forces <= r.compute);
 }

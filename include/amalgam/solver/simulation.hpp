@@ -74,6 +74,16 @@ static_assert(((kIndexGhostReads | kDensityGhostReads | kWallGhostReads | kForce
               "fluid-only stages must not refresh solid fields");
 
 //! Parallel figures of a run so far (collective to compute).
+//! One rank's row of Simulation::rankRows(): per-step seconds (the run's means) and counts.
+struct RankRow {
+    double compute{0};      //!< step less communication and waiting [s/step]
+    double comm{0};         //!< communication and waiting [s/step]
+    double fluid{0}, wall{0}, solid{0}; //!< owned particles by kind (solid: both solid kinds)
+    double ghosts{0};
+    double grid{0}, walls{0}, forces{0}, solid_stages{0}, halo_domain{0}; //!< stage times [s/step]
+    double pairs{0};        //!< fluid pairs within the support (CPU path; 0 on the GPU)
+};
+
 struct ParallelSummary {
     int ranks{1};
     double balance{1};          //!< max/mean work per rank now (walls weighted parallel.wall_cost)
@@ -146,6 +156,9 @@ public:
     long overlappedVisits() const { return overlapped_; }
     //! Collective.
     ParallelSummary parallelSummary() const;
+    //! Every rank's row (index = rank), on every rank. The fluid pairs are counted on a fresh
+    //! index of the current state (one sweep; the CPU path). Collective.
+    std::vector<RankRow> rankRows();
     //! Rank 0 prints the spread of compute time over ranks and the slowest ranks' particles,
     //! ghosts, stage times and fluid pairs (end of run(); one row on one rank). Collective.
     void rankReport();
