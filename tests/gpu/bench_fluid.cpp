@@ -7,7 +7,8 @@
 // force pass (flops against the measured FMA rate).
 //
 //   amalgam_bench_gpu --dx 0.0105,0.0058 [--steps 40] [--warmup 5] [--layers 4]
-//                     [--variants packed-fast,queued-fast,packed,queued,tasks,plain] [--small 1] [--ceilings 1]
+//                     [--variants packed-kindtasks,queued-kindtasks,packed-fast-kindtasks,packed,queued]
+//                     [--small 1] [--ceilings 1]
 //
 // Variant names: plain | tasks | queued | packed (loop mode), with "-fast" for the fast-math kernels and
 // "-graph" for CUDA-graph replay, "-chunked" for small scenes gathering eight fields per launch
@@ -125,7 +126,10 @@ void printSplit(const Result& r) {
 int main(int argc, char** argv) {
     const amalgam::MpiSession mpi(argc, argv);
     std::vector<double> dxs = {0.0105, 0.0058};
-    std::vector<std::string> variants = {"packed-fast", "queued-fast", "packed", "queued", "tasks", "plain"};
+    // the app's defaults first (single: packed + kind tasks; double: queued + kind tasks), then
+    // the StepperOptions reference modes
+    std::vector<std::string> variants = {"packed-kindtasks", "queued-kindtasks", "packed-fast-kindtasks", "packed",
+                                         "queued"};
     int steps = 40, warmup = 5, layers = 4;
     bool small = true, ceilings = true;
     Args args{argc, argv};

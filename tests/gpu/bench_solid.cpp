@@ -11,7 +11,7 @@
 // from the deck's initial state.
 //
 //   amalgam_bench_solid [--scenes jelly,column09,column20] [--scale 1,10] [--device cuda|cpu]
-//                       [--variants tasks,plain,tasks-fast,tasks-graph] [--steps 40] [--warmup 5]
+//                       [--variants tasks-chunked-kindtasks-qsolid,tasks,tasks-graph] [--steps 40] [--warmup 5]
 //                       (variant names as gpu_util.hpp's parseVariant; queued = tasks for solids)
 //                       [--dx jelly=0.01,column09=0.005] [--fit 1] [--count-only 1]
 //
@@ -193,7 +193,9 @@ void printSplit(const Result& r) {
 
 int main(int argc, char** argv) {
     const amalgam::MpiSession mpi(argc, argv);
-    std::vector<std::string> scenes = {"jelly", "column09", "column20"}, variants = {"tasks"};
+    std::vector<std::string> scenes = {"jelly", "column09", "column20"};
+    // the app's defaults (chunked reorder, kind tasks, queued solid pass) and the reference
+    std::vector<std::string> variants = {"tasks-chunked-kindtasks-qsolid", "tasks"};
     std::vector<int> scales = {1, 10};
     std::string device = "cuda";
     std::map<std::string, double> dx_set;
