@@ -513,8 +513,10 @@ bool DomainComm::migrate(Particles& p, bool rebalance) {
         if (keep.size() != n) {
             std::vector<std::size_t> perm(keep.begin(), keep.end());
             p.permute(perm);
-            if (carry)
-                for (std::size_t k = 0; k < keep.size(); ++k) (*work_)[k] = (*work_)[keep[k]];
+            if (carry) {
+                std::vector<real> tmp;
+                permuteEntries(*work_, perm, tmp);
+            }
         }
         const std::size_t nk = keep.size();
         if (!reqs.empty()) MPI_Waitall(static_cast<int>(reqs.size()), reqs.data(), MPI_STATUSES_IGNORE);

@@ -326,10 +326,8 @@ void Simulation::redistributeWith(real skin) {
     dom_->migrate(p_, /*rebalance=*/true);
     cells_.sortOwned(p_);
     if (work_.size() == p_.n_owned) {
-        const std::vector<std::size_t>& perm = cells_.lastPermutation();
-        std::vector<real> w(work_.size());
-        for (std::size_t k = 0; k < w.size(); ++k) w[k] = work_[perm[k]];
-        work_.swap(w);
+        std::vector<real> tmp;
+        permuteEntries(work_, cells_.lastPermutation(), tmp);
     }
     skin_used_ = skin;
     dom_->setGhostWidth(fp_.kernel.support() + skin_used_);
@@ -424,8 +422,9 @@ void Simulation::rebuildNeighbors() {
     refreshGhosts(kIndexGhostReads);
     const double t0 = now();
     cells_.index(p_);
-    // the passes of this index count each particle's pairs into work_ (CPU path)
-    if (!gpu_ && work_.size() != p_.n_owned) work_.assign(p_.n_owned, real(0));
+    // the passes of this index count each particle's pairs into work_ (CPU path, when the
+    // decomposition weighs them)
+    if (!gpu_ && cfg_.parallel.balance_work && work_.size() != p_.n_owned) work_.assign(p_.n_owned, real(0));
     if (overlap_) {
         // once per index, for every pass of it (sweepOwned): no ghost lies within the support of
         // a particle this far from every face with a neighbour behind it, since ghosts sat
@@ -491,7 +490,7 @@ void Simulation::computeWalls() {
     const std::uint8_t* wet = wet_cells_.data();
     wet_fresh_ = true;
     t_.wall += now() - t0;
-    real* work = work_.size() == p_.n_owned ? work_.data() : nullptr;
+    real* work = workSlots();
     sweepOwned(kWallGhostReads, t_.wall, [&](std::uint32_t i) {
         if (p_.kind[i] != kBoundary) return;
         WallAccum acc;
@@ -545,7 +544,7 @@ void Simulation::computeForces(double dt) {
     const FluidView V = view();
     const CellGridView g = cells_.indexView();
     const real *xs = cells_.sortedX(), *ys = cells_.sortedY(), *zs = cells_.sortedZ();
-    real* work = work_.size() == p_.n_owned ? work_.data() : nullptr;
+    real* work = workSlots();
     sweepOwned(kForceGhostReads, t_.forces, [&](std::uint32_t i) {
         if (p_.kind[i] != kFluid) {
             p_.ax[i] = p_.ay[i] = p_.az[i] = 0;

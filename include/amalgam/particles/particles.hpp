@@ -15,6 +15,7 @@
 
 #include <amalgam/core/types.hpp>
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -43,6 +44,17 @@ enum FieldGroup : unsigned {
     kGroupStress = 1u << 10,   //!< sxx..szz deviatoric stress, artificial stress, kernel correction (solid module)
     kGroupAll = ~0u,
 };
+
+//! Reorders entries [0, perm.size()) of d so that new entry k holds old entry perm[k] (`tmp`:
+//! scratch, resized to perm.size()). Particles::permute applies it to every allocated real
+//! field; arrays kept beside the particles (e.g. the solver's work per particle) follow the
+//! same permutations with it.
+template <class T>
+inline void permuteEntries(std::vector<T>& d, const std::vector<std::size_t>& perm, std::vector<T>& tmp) {
+    tmp.resize(perm.size());
+    for (std::size_t k = 0; k < perm.size(); ++k) tmp[k] = d[perm[k]];
+    std::copy(tmp.begin(), tmp.end(), d.begin());
+}
 
 struct RealFieldInfo {
     const char* name;
@@ -165,13 +177,9 @@ public:
 
     //! Reorder slots [0, perm.size()) so that new slot k holds old slot perm[k].
     void permute(const std::vector<std::size_t>& perm) {
-        std::vector<real> tmp(perm.size());
-        for (auto& f : realFields()) {
-            auto& d = *f.data;
-            if (d.size() < perm.size()) continue; // a field that is not allocated
-            for (std::size_t k = 0; k < perm.size(); ++k) tmp[k] = d[perm[k]];
-            std::copy(tmp.begin(), tmp.end(), d.begin());
-        }
+        std::vector<real> tmp;
+        for (auto& f : realFields())
+            if (f.data->size() >= perm.size()) permuteEntries(*f.data, perm, tmp); // else not allocated
         std::vector<std::int64_t> t64(perm.size());
         for (auto& f : intFields()) {
             if (f.data32) {

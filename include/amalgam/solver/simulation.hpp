@@ -248,6 +248,8 @@ private:
     //! pass; walls: the wall pass; 0 where no pass counts, e.g. solids). The decomposition
     //! weighs it (DomainComm::setParticleWork) and moves it with the particles. CPU path only.
     std::vector<real> work_;
+    //! work_ by owned slot, or nullptr when it is not kept (GPU path, parallel.balance_work off).
+    real* workSlots() { return work_.size() == p_.n_owned ? work_.data() : nullptr; }
     long overlapped_{0};                       //!< particle visits run while a refresh was in flight
     real skin_{0}, skin_used_{0};
     double max_disp_{0};
