@@ -11,7 +11,7 @@ if(AMALGAM_MPI_TEST_SOURCES)
     AMALGAM_SOURCE_DIR="${CMAKE_SOURCE_DIR}" AMALGAM_BINARY_DIR="${CMAKE_BINARY_DIR}")
 
   foreach(n ${AMALGAM_MPI_TEST_RANKS})
-    foreach(area core fluid io deck solid)
+    foreach(area core fluid io deck solid stability)
       set(_name mpi.${area}.np${n})
       amalgam_rank_spec(_spec "[mpi][${area}]" ${n})
       add_test(NAME ${_name}
@@ -27,7 +27,7 @@ if(AMALGAM_MPI_TEST_SOURCES)
     endforeach()
   endforeach()
   # every MPI test case must carry [mpi] and one of the areas above
-  add_test(NAME mpi.untagged COMMAND amalgam_mpi_tests "~[core]~[fluid]~[io]~[deck]~[solid]" --list-test-names-only)
+  add_test(NAME mpi.untagged COMMAND amalgam_mpi_tests "~[core]~[fluid]~[io]~[deck]~[solid]~[stability]" --list-test-names-only)
   set_tests_properties(mpi.untagged PROPERTIES LABELS mpi FAIL_REGULAR_EXPRESSION "[A-Za-z]")
   set_property(TEST mpi.untagged APPEND PROPERTY ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT=1")
   set_property(TEST mpi.untagged APPEND PROPERTY ENVIRONMENT "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")

@@ -153,7 +153,7 @@ void Simulation::startGpu() {
     uploadToGpu();
     host_fresh_ = true;
     // the checked state the GPU starts from is the first last good state
-    backup_ = p_;
+    p_.copyOwnedTo(backup_);
     st_backup_ = st_;
     if (comm_.isRoot()) {
         std::printf("amalgam: running on %s", gpu::cudaDeviceDescription().c_str());
@@ -199,7 +199,7 @@ void Simulation::syncFromGpu() {
     gpu_->download(p_);
     host_fresh_ = true;
     // on the GPU path the last state copied to the host is the last good state kept
-    backup_ = p_;
+    p_.copyOwnedTo(backup_);
     st_backup_ = st_;
 }
 
@@ -216,6 +216,8 @@ void Simulation::accumulateStep(const StepMarks& m) {
     step_comm_ += comm;
     cost_compute_ += wall - comm;
     ++cost_steps_;
+    recent_compute_.resize(kRecentSteps);
+    recent_compute_[static_cast<std::size_t>(steps_this_run_) % kRecentSteps] = wall - comm;
     step_refresh_ += d.time_refresh - m.refresh;
     step_bytes_ += d.bytes_sent - m.bytes;
     step_rbytes_ += d.bytes_refresh - m.refresh_bytes;
@@ -613,6 +615,20 @@ double Simulation::computeTimeStep(std::string& limiter) const {
 }
 
 void Simulation::check(const char* where) {
+    std::string msg = localFailure();
+    if (!msg.empty()) msg = std::string(where) + ": " + msg;
+    verdict(msg);
+}
+
+void Simulation::verdict(const std::string& msg) {
+    const double t1 = now();
+    // every rank learns whether any failed; the failing ranks print
+    const bool ok = comm_.allTrue(msg.empty());
+    t_.reduce += now() - t1;
+    if (!ok) fail(msg);
+}
+
+std::string Simulation::localFailure() {
     const double t0 = now();
     const int dim = cfg_.domain.dim;
     const long n = static_cast<long>(p_.n_owned);
@@ -670,15 +686,8 @@ void Simulation::check(const char* where) {
           << "); the sound speed may be too low for this flow (Mach > 0.1) or particles penetrate a wall";
         msg = o.str();
     }
-    const double t1 = now();
-    t_.checks += t1 - t0;
-    // every rank learns whether any failed; the failing ranks print
-    const bool ok = comm_.allTrue(msg.empty());
-    t_.reduce += now() - t1;
-    if (!ok) {
-        if (!msg.empty()) msg = std::string(where) + ": " + msg;
-        fail(msg);
-    }
+    t_.checks += now() - t0;
+    return msg;
 }
 
 void Simulation::fail(const std::string& msg) {
@@ -729,9 +738,12 @@ void Simulation::step() {
         if (needsRedistribute(dt)) redistributeWith(real(2.5) * static_cast<real>(max_disp_));
     }
     const long n = static_cast<long>(p_.n_owned);
-    backup_ = p_;
+    double t0 = now();
+    // the last good state: the owned slots (a failure restores them and writes them out)
+    p_.copyOwnedTo(backup_);
     st_backup_ = st_;
-    const double t0 = now();
+    t_.backup += now() - t0;
+    t0 = now();
     vhx_.resize(p_.n_owned); vhy_.resize(p_.n_owned); vhz_.resize(p_.n_owned); rhoh_.resize(p_.n_owned);
 #pragma omp parallel for schedule(static)
     for (long i = 0; i < n; ++i) {
@@ -763,7 +775,11 @@ void Simulation::step() {
     }
     dom_->markModified(kGroupPosition | kGroupVelocity | (continuity || solids_ ? kGroupDensity : 0u));
     t_.integrate += now() - t0;
-    check("after the drift");
+    // this rank's check of the drift; its verdict is reduced with the step's (below), so no rank
+    // waits here for the slowest rank's drift. A rank whose drift failed finishes the step on
+    // those values (the grid clamps any position, NaN included); the step is then discarded
+    std::string failure = localFailure();
+    if (!failure.empty()) failure = "after the drift: " + failure;
 
     rebuildNeighbors();
     if (!continuity) computeDensitySummation();
@@ -803,7 +819,11 @@ void Simulation::step() {
         particle_steps_ += static_cast<double>(comm_.sum(static_cast<std::int64_t>(p_.n_owned)));
         t_.reduce += now() - r0;
     }
-    check("after the step");
+    if (failure.empty()) {
+        failure = localFailure();
+        if (!failure.empty()) failure = "after the step: " + failure;
+    }
+    verdict(failure);
 
     std::string lim;
     const double r0 = now();
@@ -1116,7 +1136,7 @@ int Simulation::run() {
 std::vector<RankRow> Simulation::rankRows() {
     // one row per rank, summed into place (each rank fills its own row)
     const int n = comm_.size();
-    constexpr int kCols = 12;
+    constexpr int kCols = 17;
     static_assert(sizeof(RankRow) == kCols * sizeof(double), "RankRow is kCols doubles");
     const double steps = static_cast<double>(std::max<long>(1, steps_this_run_));
     const std::size_t ghosts = gpu_ ? gpu_->size() - gpu_->ownedSize() : p_.n_ghost;
@@ -1132,7 +1152,12 @@ std::vector<RankRow> Simulation::rankRows() {
     me.walls = t_.wall / steps;
     me.forces = t_.forces / steps;
     me.solid_stages = t_.solid / steps;
-    me.halo_domain = (t_.halo + t_.domain) / steps;
+    me.integrate = t_.integrate / steps;
+    me.checks = t_.checks / steps;
+    me.backup = t_.backup / steps;
+    me.halo = t_.halo / steps;
+    me.domain = t_.domain / steps;
+    me.reduce = t_.reduce / steps;
     // the work of the force pass: fluid pairs within the support, on an index of the current
     // state (the CPU path's; a rebalance after the last step may have moved particles)
     if (!gpu_) {
@@ -1156,10 +1181,33 @@ std::vector<RankRow> Simulation::rankRows() {
     return rows;
 }
 
+Simulation::RecentSpread Simulation::recentSpread() const {
+    RecentSpread r;
+    const long steps = std::min<long>(steps_this_run_, static_cast<long>(kRecentSteps));
+    if (steps <= 0 || recent_compute_.size() != kRecentSteps) return r;
+    // slot s % size holds the s-th step of this run (the step count moves on before accumulateStep)
+    std::vector<double> mx(recent_compute_), sum(recent_compute_);
+    comm_.maxInPlace(mx.data(), static_cast<int>(kRecentSteps));
+    comm_.sumInPlace(sum.data(), static_cast<int>(kRecentSteps));
+    double mine = 0;
+    for (long j = 0; j < steps; ++j) {
+        const auto k = static_cast<std::size_t>((steps_this_run_ - j) % static_cast<long>(kRecentSteps));
+        r.step_max += mx[k];
+        r.mean += sum[k];
+        mine += recent_compute_[k];
+    }
+    r.steps = steps;
+    r.step_max /= static_cast<double>(steps);
+    r.mean /= static_cast<double>(steps) * comm_.size();
+    r.rank_max = comm_.max(mine / static_cast<double>(steps));
+    return r;
+}
+
 void Simulation::rankReport() {
     // the spread of the compute time over ranks says whether the slowest rank is slow for its
     // particles (the cost model misses something) or for waiting (communication)
     const std::vector<RankRow> rows = rankRows();
+    const RecentSpread recent = recentSpread();
     if (!comm_.isRoot()) return;
     const int n = static_cast<int>(rows.size());
     std::vector<int> order(static_cast<std::size_t>(n));
@@ -1185,16 +1233,28 @@ void Simulation::rankReport() {
                 row(order.front()).compute, mean, row(order.back()).compute,
                 mean > 0 ? row(order.front()).compute / mean : 1.0, psum > 0 ? pmax * n / psum : 1.0,
                 psum > 0 ? fsum / psum : 0.0, cmin, cmax);
-    // the three slowest and the fastest rank
-    const int show = std::min(n, 4);
+    // the steps' spread: a step waits for its slowest rank, which need not be the slowest on
+    // average (the mean over steps of each step's maximum against the largest per-rank mean)
+    if (recent.steps > 0)
+        std::printf("amalgam: compute per step over the last %ld steps [s]: each step's slowest rank %.4e on average, "
+                    "the slowest rank's average %.4e, the ranks' mean %.4e (step-to-step spread costs %.1f%%)\n",
+                    recent.steps, recent.step_max, recent.rank_max, recent.mean,
+                    recent.rank_max > 0 ? 100 * (recent.step_max / recent.rank_max - 1) : 0.0);
+    // every rank up to 32 of them (slowest first), else the three slowest and the fastest: the
+    // stage times say which pass makes a rank slow, the waits (halo, domain, reduce) where the
+    // others wait for it
+    std::printf("amalgam:   rank  compute     comm | fluid   wall  solid ghosts | per step [s]: grid     walls     "
+                "forces    solid     integr    checks    backup    halo      domain    reduce    | fluid "
+                "pairs (per fluid, s per pair)\n");
+    const int show = n <= 32 ? n : 4;
     for (int j = 0; j < show; ++j) {
-        const int k = j < show - 1 ? order[static_cast<std::size_t>(j)] : order.back();
+        const int k = (n <= 32 || j < show - 1) ? order[static_cast<std::size_t>(j)] : order.back();
         const RankRow& q = row(k);
-        std::printf("amalgam:   rank %4d compute %.4e comm %.4e | fluid %.0f wall %.0f solid %.0f ghosts %.0f | "
-                    "per step: grid %.3e walls %.3e forces %.3e solid %.3e halo+domain %.3e | fluid pairs %.4e "
-                    "(%.1f per fluid particle, forces %.3e s per pair)\n",
+        std::printf("amalgam:   %4d %.3e %.3e | %.0f %.0f %.0f %.0f | %.3e %.3e %.3e %.3e %.3e %.3e %.3e %.3e %.3e "
+                    "%.3e | %.4e (%.1f, %.3e)\n",
                     k, q.compute, q.comm, q.fluid, q.wall, q.solid, q.ghosts, q.grid, q.walls, q.forces, q.solid_stages,
-                    q.halo_domain, q.pairs, q.fluid > 0 ? q.pairs / q.fluid : 0.0, q.pairs > 0 ? q.forces / q.pairs : 0.0);
+                    q.integrate, q.checks, q.backup, q.halo, q.domain, q.reduce, q.pairs,
+                    q.fluid > 0 ? q.pairs / q.fluid : 0.0, q.pairs > 0 ? q.forces / q.pairs : 0.0);
     }
 }
 

@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <limits>
 #include <random>
 #include <set>
 
@@ -121,5 +122,66 @@ TEST_CASE("strided parts of the neighbour loop visit its pairs, each once", "[co
             INFO("dim " << dim << ", " << parts << " parts");
             CHECK(split == sorted);
         }
+    }
+}
+
+TEST_CASE("the cell grid puts far-away, infinite and NaN positions in a cell of the grid", "[core][neighbor]") {
+    CellGridView g;
+    g.dim = 3;
+    g.origin = Vec3{-1, -1, -1};
+    g.inv_cell = real(4); // cells of 0.25 m
+    g.nx = 8; g.ny = 6; g.nz = 4;
+    int cx, cy, cz;
+    // inside: floor((q - o) / cell)
+    g.globalCoords(real(0.3), real(-0.9), real(-0.01), cx, cy, cz);
+    CHECK(cx == 5); CHECK(cy == 0); CHECK(cz == 3);
+    // beyond the int range, infinite or NaN: clamped before the conversion (no overflow)
+    const real inf = std::numeric_limits<real>::infinity(), nan = std::numeric_limits<real>::quiet_NaN();
+    g.globalCoords(real(1e30), real(-1e30), nan, cx, cy, cz);
+    CHECK(cx == 7); CHECK(cy == 0); CHECK(cz == 0);
+    g.globalCoords(inf, -inf, real(2), cx, cy, cz);
+    CHECK(cx == 7); CHECK(cy == 0); CHECK(cz == 3);
+    g.globalCoords(nan, nan, nan, cx, cy, cz);
+    CHECK(cx == 0); CHECK(cy == 0); CHECK(cz == 0);
+    CHECK(g.cellOf(nan, inf, -inf) == g.cellIndex(0, 5, 0));
+}
+
+TEST_CASE("the last good state copies the owned slots of every allocated field, not the ghosts", "[core]") {
+    for (const bool solid : {false, true}) {
+        Particles p;
+        p.solid_enabled = solid;
+        p.setOwned(7);
+        p.n_owned = 5; // slots 5, 6 play the ghosts
+        p.n_ghost = 2;
+        // every slot of every field a value of its own
+        double v = 1;
+        for (auto& f : p.realFields())
+            for (auto& x : *f.data) x = static_cast<real>(v++);
+        for (auto& f : p.intFields()) {
+            if (f.data32) for (auto& x : *f.data32) x = static_cast<std::int32_t>(v++);
+            else for (auto& x : *f.data64) x = static_cast<std::int64_t>(v++);
+        }
+        Particles b;
+        b.setOwned(11); // larger, with old values: the copy shrinks it
+        p.copyOwnedTo(b);
+        CHECK(b.solid_enabled == solid);
+        CHECK(b.n_owned == 5);
+        CHECK(b.n_ghost == 0);
+        auto pf = p.realFields(), bf = b.realFields();
+        REQUIRE(pf.size() == bf.size());
+        bool same = true;
+        for (std::size_t k = 0; k < pf.size(); ++k) {
+            same = same && bf[k].data->size() == 5;
+            for (std::size_t i = 0; i < 5 && same; ++i) same = (*bf[k].data)[i] == (*pf[k].data)[i];
+        }
+        auto pi = p.intFields(), bi = b.intFields();
+        REQUIRE(pi.size() == bi.size());
+        for (std::size_t k = 0; k < pi.size(); ++k)
+            for (std::size_t i = 0; i < 5; ++i)
+                same = same && (pi[k].data32 ? (*bi[k].data32)[i] == (*pi[k].data32)[i] && bi[k].data32->size() == 5
+                                             : (*bi[k].data64)[i] == (*pi[k].data64)[i] && bi[k].data64->size() == 5);
+        CHECK(same);
+        // a fluid-only store copies no solid field
+        if (!solid) CHECK(b.sxx.empty());
     }
 }

@@ -39,12 +39,19 @@ struct CellGridView {
     const std::uint32_t* slot{nullptr};       //!< indexed view: particle slot of sorted entry k
 
     AMALGAM_HD_INLINE int clampi(int v, int lo, int hi) const { return v < lo ? lo : (v > hi ? hi : v); }
+    //! floor((q - o) / cell) clamped to [0, n - 1] before it becomes an int, so a coordinate far
+    //! outside the grid, infinite or NaN (a particle that went unstable; its step fails its
+    //! check) still gives a cell of the grid.
+    AMALGAM_HD_INLINE int coord(real q, real o, int n) const {
+        const real f = std::floor((q - o) * inv_cell);
+        return f >= real(0) ? (f < real(n - 1) ? static_cast<int>(f) : n - 1) : 0;
+    }
     //! Global cell coordinates (clamped to the global grid).
     AMALGAM_HD_INLINE void globalCoords(real px, real py, real pz, int& cx, int& cy, int& cz) const {
         const int GX = gnx > 0 ? gnx : nx, GY = gny > 0 ? gny : ny, GZ = gnz > 0 ? gnz : nz;
-        cx = clampi(static_cast<int>(std::floor((px - origin.x) * inv_cell)), 0, GX - 1);
-        cy = clampi(static_cast<int>(std::floor((py - origin.y) * inv_cell)), 0, GY - 1);
-        cz = dim == 3 ? clampi(static_cast<int>(std::floor((pz - origin.z) * inv_cell)), 0, GZ - 1) : 0;
+        cx = coord(px, origin.x, GX);
+        cy = coord(py, origin.y, GY);
+        cz = dim == 3 ? coord(pz, origin.z, GZ) : 0;
     }
     //! Cell coordinates in this view.
     AMALGAM_HD_INLINE void cellCoords(real px, real py, real pz, int& cx, int& cy, int& cz) const {

@@ -196,6 +196,25 @@ public:
         }
     }
 
+    //! Make `dst` a copy of the owned slots [0, n_owned) of every allocated field, without the
+    //! ghosts (the solver's last good state: ghosts are rebuilt from the owned slots). Reuses
+    //! dst's storage, so a copy per step allocates nothing once the counts settle.
+    void copyOwnedTo(Particles& dst) {
+        dst.solid_enabled = solid_enabled;
+        dst.n_owned = n_owned;
+        dst.n_ghost = 0;
+        const auto copy = [this](const auto& from, auto& to) {
+            to.assign(from.begin(), from.begin() + static_cast<long>(std::min(from.size(), n_owned)));
+        };
+        std::vector<RealFieldInfo> from = realFields(), to = dst.realFields();
+        for (std::size_t k = 0; k < from.size(); ++k) copy(*from[k].data, *to[k].data);
+        std::vector<IntFieldInfo> ifrom = intFields(), ito = dst.intFields();
+        for (std::size_t k = 0; k < ifrom.size(); ++k) {
+            if (ifrom[k].data32) copy(*ifrom[k].data32, *ito[k].data32);
+            else copy(*ifrom[k].data64, *ito[k].data64);
+        }
+    }
+
     Vec3 pos(std::size_t i) const { return {x[i], y[i], z[i]}; }
     Vec3 vel(std::size_t i) const { return {vx[i], vy[i], vz[i]}; }
 };

@@ -54,6 +54,7 @@ struct StepTimings {
     double domain{0};  //!< migration, rebalancing, owned sort, ghost rebuild
     double halo{0};    //!< ghost refreshes
     double reduce{0};  //!< global reductions of the checks and the time step
+    double backup{0};  //!< the copy of the last good state, every step
 };
 
 //! Ghost field groups each stage's neighbour sums read (refreshed before the stage).
@@ -80,7 +81,9 @@ struct RankRow {
     double comm{0};         //!< communication and waiting [s/step]
     double fluid{0}, wall{0}, solid{0}; //!< owned particles by kind (solid: both solid kinds)
     double ghosts{0};
-    double grid{0}, walls{0}, forces{0}, solid_stages{0}, halo_domain{0}; //!< stage times [s/step]
+    double grid{0}, walls{0}, forces{0}, solid_stages{0}; //!< neighbour stages [s/step]
+    double integrate{0}, checks{0}, backup{0};            //!< per-slot work [s/step]
+    double halo{0}, domain{0}, reduce{0};                //!< communication and waiting [s/step]
     double pairs{0};        //!< fluid pairs within the support (CPU path; 0 on the GPU)
 };
 
@@ -162,6 +165,13 @@ public:
     //! Rank 0 prints the spread of compute time over ranks and the slowest ranks' particles,
     //! ghosts, stage times and fluid pairs (end of run(); one row on one rank). Collective.
     void rankReport();
+    //! Compute per step over the last steps (at most kRecentSteps): the mean over steps of each
+    //! step's slowest rank, the largest per-rank mean and the ranks' mean. Collective.
+    struct RecentSpread {
+        long steps{0};
+        double step_max{0}, rank_max{0}, mean{0};
+    };
+    RecentSpread recentSpread() const;
 
     //! Stages, exposed for tests and the GPU backend's comparisons.
     //! Migration (+ rebalancing), owned sort, ghost rebuild.
@@ -184,7 +194,12 @@ public:
 private:
     FluidView view() const;
     void evaluate();  //!< rebuild + density/walls/forces at the current state
+    //! Collective: the run stops (fail) when some rank's particles fail the run-time checks.
     void check(const char* where);
+    //! This rank's first failing particle and why ("" when none); local.
+    std::string localFailure();
+    //! Collective: fail(msg) on every rank when some rank's msg is not empty.
+    void verdict(const std::string& msg);
     //! True (on every rank) when some particle may end this step's drift more than skin/2
     //! from its position at the last ghost rebuild.
     bool needsRedistribute(double dt);
@@ -255,6 +270,10 @@ private:
     double max_disp_{0};
     double step_time_{0}, step_comm_{0}, step_refresh_{0}, step_bytes_{0}, step_rbytes_{0};
     StepTimeLog step_walls_; //!< wall time of this run's steps (ParallelSummary's late figure)
+    //! Compute time (step less communication) of the last kRecentSteps steps, slot step % size:
+    //! the rank report compares each step's slowest rank with the slowest on average.
+    static constexpr std::size_t kRecentSteps = 256;
+    std::vector<double> recent_compute_;
     long redistributions_{0};
     std::array<double, 4> kind_weight_{};       //!< the decomposition's weights (parallel.wall_cost, then fitted)
     double cost_compute_{0};                    //!< this rank's compute seconds (step minus communication) since the last fit
