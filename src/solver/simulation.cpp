@@ -1040,6 +1040,7 @@ void Simulation::progress(bool force) {
 }
 
 int Simulation::run() {
+    t_run_ = t_; // the rank report's stage times: this run's steps only (not the start-up)
     wall_start_ = now();
     last_progress_ = wall_start_;
     last_checkpoint_wall_ = wall_start_;
@@ -1148,16 +1149,16 @@ std::vector<RankRow> Simulation::rankRows() {
     me.compute = (step_time_ - step_comm_) / steps;
     me.comm = step_comm_ / steps;
     me.ghosts = static_cast<double>(ghosts);
-    me.grid = t_.grid / steps;
-    me.walls = t_.wall / steps;
-    me.forces = t_.forces / steps;
-    me.solid_stages = t_.solid / steps;
-    me.integrate = t_.integrate / steps;
-    me.checks = t_.checks / steps;
-    me.backup = t_.backup / steps;
-    me.halo = t_.halo / steps;
-    me.domain = t_.domain / steps;
-    me.reduce = t_.reduce / steps;
+    me.grid = (t_.grid - t_run_.grid) / steps;
+    me.walls = (t_.wall - t_run_.wall) / steps;
+    me.forces = (t_.forces - t_run_.forces) / steps;
+    me.solid_stages = (t_.solid - t_run_.solid) / steps;
+    me.integrate = (t_.integrate - t_run_.integrate) / steps;
+    me.checks = (t_.checks - t_run_.checks) / steps;
+    me.backup = (t_.backup - t_run_.backup) / steps;
+    me.halo = (t_.halo - t_run_.halo) / steps;
+    me.domain = (t_.domain - t_run_.domain) / steps;
+    me.reduce = (t_.reduce - t_run_.reduce) / steps;
     // the work of the force pass: fluid pairs within the support, on an index of the current
     // state (the CPU path's; a rebalance after the last step may have moved particles)
     if (!gpu_) {

@@ -280,6 +280,7 @@ private:
     long cost_steps_{0}, cost_fits_{0};
     double balance_{1}, particle_balance_{1};
     StepTimings t_;
+    StepTimings t_run_; //!< t_ when run() began
     std::string limiter_;
     double wall_start_{0}, last_progress_{0}, last_checkpoint_wall_{0}, run_start_time_{0};
     long steps_this_run_{0};
