@@ -216,8 +216,14 @@ void Simulation::accumulateStep(const StepMarks& m) {
     step_comm_ += comm;
     cost_compute_ += wall - comm;
     ++cost_steps_;
+    const std::size_t slot = static_cast<std::size_t>(steps_this_run_) % kRecentSteps;
     recent_compute_.resize(kRecentSteps);
-    recent_compute_[static_cast<std::size_t>(steps_this_run_) % kRecentSteps] = wall - comm;
+    recent_compute_[slot] = wall - comm;
+    if (!gpu_) {
+        trace_now_[kTraceEnd] = now();
+        trace_.resize(kRecentSteps * kTracePoints);
+        std::copy(trace_now_.begin(), trace_now_.end(), trace_.begin() + static_cast<long>(slot * kTracePoints));
+    }
     step_refresh_ += d.time_refresh - m.refresh;
     step_bytes_ += d.bytes_sent - m.bytes;
     step_rbytes_ += d.bytes_refresh - m.refresh_bytes;
@@ -728,6 +734,7 @@ void Simulation::step() {
         return;
     }
     const StepMarks marks = stepMarks();
+    trace_now_[kTraceStart] = marks.wall;
     const double dt = st_.dt;
     const real hdt = real(0.5) * dt;
     const bool continuity = cfg_.sph.density == DensityMethod::Continuity;
@@ -737,6 +744,7 @@ void Simulation::step() {
         // a step longer than half the skin (not seen with CFL-limited steps): widen the halo
         if (needsRedistribute(dt)) redistributeWith(real(2.5) * static_cast<real>(max_disp_));
     }
+    tracePoint(kTraceMigrate);
     const long n = static_cast<long>(p_.n_owned);
     double t0 = now();
     // the last good state: the owned slots (a failure restores them and writes them out)
@@ -780,13 +788,17 @@ void Simulation::step() {
     // those values (the grid clamps any position, NaN included); the step is then discarded
     std::string failure = localFailure();
     if (!failure.empty()) failure = "after the drift: " + failure;
+    tracePoint(kTraceDrift);
 
     rebuildNeighbors();
+    tracePoint(kTraceIndex);
     if (!continuity) computeDensitySummation();
     // solids: s_half, predicted s* (return-mapped), p*, R* before the walls read p
     if (solids_) computeSolidPredict(rhoh_.data(), hdt);
     computeWalls();
+    tracePoint(kTraceWalls);
     computeForces(dt);
+    tracePoint(kTraceForces);
 
     const double t1 = now();
 #pragma omp parallel for schedule(static)
@@ -814,6 +826,7 @@ void Simulation::step() {
     st_.time += dt;
     st_.step += 1;
     ++steps_this_run_;
+    tracePoint(kTraceArrive);
     {
         const double r0 = now();
         particle_steps_ += static_cast<double>(comm_.sum(static_cast<std::int64_t>(p_.n_owned)));
@@ -1131,6 +1144,7 @@ int Simulation::run() {
                     t_.halo, t_.reduce);
     }
     rankReport();
+    timelineReport();
     return code;
 }
 
@@ -1202,6 +1216,60 @@ Simulation::RecentSpread Simulation::recentSpread() const {
     r.mean /= static_cast<double>(steps) * comm_.size();
     r.rank_max = comm_.max(mine / static_cast<double>(steps));
     return r;
+}
+
+void Simulation::tracePoint(TracePoint k) { trace_now_[static_cast<std::size_t>(k)] = now(); }
+
+void Simulation::timelineReport() {
+    const long steps = std::min<long>(steps_this_run_, static_cast<long>(kRecentSteps));
+    // same on every rank: the CPU path's steps were traced
+    if (gpu_ || steps <= 0 || trace_.size() != kRecentSteps * kTracePoints || comm_.size() == 1) return;
+    const std::size_t np = kTracePoints, ns = static_cast<std::size_t>(steps);
+    // per step: the first rank's start; every point relative to it; latest and earliest rank
+    std::vector<double> start(ns), late(ns * np), early(ns * np);
+    for (std::size_t j = 0; j < ns; ++j) {
+        const std::size_t slot = static_cast<std::size_t>(steps_this_run_ - static_cast<long>(j)) % kRecentSteps;
+        start[j] = -trace_[slot * np + kTraceStart];
+    }
+    comm_.maxInPlace(start.data(), static_cast<int>(ns)); // -(earliest start)
+    std::vector<double> mine(ns * np);
+    for (std::size_t j = 0; j < ns; ++j) {
+        const std::size_t slot = static_cast<std::size_t>(steps_this_run_ - static_cast<long>(j)) % kRecentSteps;
+        for (std::size_t k = 0; k < np; ++k) {
+            mine[j * np + k] = trace_[slot * np + k] + start[j];
+            late[j * np + k] = mine[j * np + k];
+            early[j * np + k] = -mine[j * np + k];
+        }
+    }
+    comm_.maxInPlace(late.data(), static_cast<int>(ns * np));
+    comm_.maxInPlace(early.data(), static_cast<int>(ns * np));
+    // how often this rank arrived last at the step's end reduction
+    std::vector<double> last(static_cast<std::size_t>(comm_.size()), 0.0);
+    for (std::size_t j = 0; j < ns; ++j)
+        if (mine[j * np + kTraceArrive] == late[j * np + kTraceArrive]) last[static_cast<std::size_t>(comm_.rank())] += 1;
+    comm_.sumInPlace(last.data(), comm_.size());
+    if (!comm_.isRoot()) return;
+    static const char* names[kTracePoints] = {"start", "halo checked (migration)", "drift done", "index done", "walls done", "forces done",
+                                              "end reduction reached", "step done"};
+    std::printf("amalgam: timeline of a step over the last %ld steps (mean, from the first rank's start) [s]: "
+                "earliest rank / latest rank\n", steps);
+    std::printf("amalgam:  ");
+    for (std::size_t k = 0; k < np; ++k) {
+        double e = 0, l = 0;
+        for (std::size_t j = 0; j < ns; ++j) {
+            e += -early[j * np + k];
+            l += late[j * np + k];
+        }
+        std::printf(" %s %.4f / %.4f%s", names[k], e / ns, l / ns, k + 1 < np ? ";" : "\n");
+    }
+    std::vector<int> order(last.size());
+    for (std::size_t r = 0; r < order.size(); ++r) order[r] = static_cast<int>(r);
+    std::sort(order.begin(), order.end(), [&](int a, int b) { return last[static_cast<std::size_t>(a)] > last[static_cast<std::size_t>(b)]; });
+    std::printf("amalgam:   last at the end reduction:");
+    for (std::size_t r = 0; r < std::min<std::size_t>(5, order.size()); ++r)
+        if (last[static_cast<std::size_t>(order[r])] > 0)
+            std::printf(" rank %d %.0f times;", order[r], last[static_cast<std::size_t>(order[r])]);
+    std::printf(" of %ld steps\n", steps);
 }
 
 void Simulation::rankReport() {

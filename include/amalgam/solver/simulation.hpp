@@ -274,6 +274,15 @@ private:
     //! the rank report compares each step's slowest rank with the slowest on average.
     static constexpr std::size_t kRecentSteps = 256;
     std::vector<double> recent_compute_;
+    //! When this rank passed each point of the recent steps (steady clock, the same on all ranks
+    //! of a node), slot step % kRecentSteps: the rank report's timeline of a step.
+    enum TracePoint : int { kTraceStart, kTraceMigrate, kTraceDrift, kTraceIndex, kTraceWalls, kTraceForces, kTraceArrive, kTraceEnd,
+                            kTracePoints };
+    std::array<double, kTracePoints> trace_now_{};
+    std::vector<double> trace_; //!< kRecentSteps x kTracePoints
+    void tracePoint(TracePoint k);
+    //! Rank 0 prints where in a step the ranks drift apart (collective).
+    void timelineReport();
     long redistributions_{0};
     std::array<double, 4> kind_weight_{};       //!< the decomposition's weights (parallel.wall_cost, then fitted)
     double cost_compute_{0};                    //!< this rank's compute seconds (step minus communication) since the last fit
