@@ -181,3 +181,33 @@ TEST_CASE("the measured-cost balance fits the same weights on every rank", "[mpi
     if (comm.size() == 1) MPI_CHECK(w == before); // one rank: nothing to balance, no fit
     MPI_CHECK(comm.sum(static_cast<std::int64_t>(sim.particles().n_owned)) > 0);
 }
+
+TEST_CASE("the step-to-step spread: each step's slowest rank, the slowest on average, the mean", "[mpi][core]") {
+    const std::string deck = R"(
+domain: {dim: 2, lower: [0, 0], upper: [3.5, 0.48]}
+materials: {water: {rest_density: 1000, sound_speed: 50}}
+bodies:
+  - {name: block, kind: fluid, material: water, shape: {box: {lower: [0, 0], upper: [1.44, 0.48]}}, velocity: [5, 0]}
+sph: {dx: 0.04, density: continuity}
+time: {end: 1}
+)";
+    const Config cfg = loadText(deck, "spread_block");
+    Communicator comm;
+    Simulation sim(cfg, comm);
+    sim.initialize();
+    for (int k = 0; k < 20; ++k) sim.step();
+    const Simulation::RecentSpread r = sim.recentSpread();
+    INFO(comm.size() << " ranks: step max " << r.step_max << ", rank max " << r.rank_max << ", mean " << r.mean);
+    MPI_CHECK(r.steps == 20);
+    // a mean of maxima is at least the maximum of the means, which is at least the mean
+    MPI_CHECK(r.step_max >= r.rank_max * (1 - 1e-12));
+    MPI_CHECK(r.rank_max >= r.mean * (1 - 1e-12));
+    MPI_CHECK(r.mean > 0);
+    // one rank: all three are that rank's mean
+    if (comm.size() == 1) {
+        MPI_CHECK(std::abs(r.step_max - r.mean) <= 1e-12 * r.mean);
+        MPI_CHECK(std::abs(r.rank_max - r.mean) <= 1e-12 * r.mean);
+    }
+    // every rank holds the same figures (collective)
+    MPI_CHECK(comm.max(r.step_max) == r.step_max && comm.max(r.rank_max) == r.rank_max);
+}
