@@ -13,6 +13,16 @@ using namespace amalgam;
 using namespace amalgam::mpitest;
 
 namespace {
+// A 36 x 12 block of fluid, no gravity, no walls, moving at 5 m/s from the left end of a 3.5 m
+// long domain towards the right end: a rigid translation.
+const std::string kMovingBlock = R"(
+domain: {dim: 2, lower: [0, 0], upper: [3.5, 0.48]}
+materials: {water: {rest_density: 1000, sound_speed: 50}}
+bodies:
+  - {name: block, kind: fluid, material: water, shape: {box: {lower: [0, 0], upper: [1.44, 0.48]}}, velocity: [5, 0]}
+sph: {dx: 0.04, density: continuity}
+time: {end: 1}
+)";
 } // namespace
 
 TEST_CASE("a checkpoint written on all ranks restarts on 1, 2, ... ranks and matches the straight run",
@@ -58,19 +68,9 @@ TEST_CASE("a checkpoint written on all ranks restarts on 1, 2, ... ranks and mat
 }
 
 TEST_CASE("rebalancing follows a load that moves across the domain", "[mpi][core]") {
-    // a 36 x 12 block of fluid, no gravity, no walls, moving at 5 m/s from the left end of a
-    // 3.5 m long domain towards the right end: a rigid translation. The block is longest in x,
-    // so every cut is an x cut and the load moves from one rank's box to the next
-    const std::string deck = R"(
-domain: {dim: 2, lower: [0, 0], upper: [3.5, 0.48]}
-materials: {water: {rest_density: 1000, sound_speed: 50}}
-bodies:
-  - {name: block, kind: fluid, material: water, shape: {box: {lower: [0, 0], upper: [1.44, 0.48]}}, velocity: [5, 0]}
-sph: {dx: 0.04, density: continuity}
-time: {end: 1}
-parallel: {rebalance_factor: 1.1}
-)";
-    const Config cfg = loadText(deck, "rebalance_block");
+    // the moving block is longest in x, so every cut is an x cut and the load moves from one
+    // rank's box to the next
+    const Config cfg = loadText(kMovingBlock + "parallel: {rebalance_factor: 1.1}\n", "rebalance_block");
     Communicator comm;
     Simulation sim(cfg, comm);
     sim.initialize();
@@ -183,15 +183,7 @@ TEST_CASE("the measured-cost balance fits the same weights on every rank", "[mpi
 }
 
 TEST_CASE("the step-to-step spread: each step's slowest rank, the slowest on average, the mean", "[mpi][core]") {
-    const std::string deck = R"(
-domain: {dim: 2, lower: [0, 0], upper: [3.5, 0.48]}
-materials: {water: {rest_density: 1000, sound_speed: 50}}
-bodies:
-  - {name: block, kind: fluid, material: water, shape: {box: {lower: [0, 0], upper: [1.44, 0.48]}}, velocity: [5, 0]}
-sph: {dx: 0.04, density: continuity}
-time: {end: 1}
-)";
-    const Config cfg = loadText(deck, "spread_block");
+    const Config cfg = loadText(kMovingBlock, "spread_block");
     Communicator comm;
     Simulation sim(cfg, comm);
     sim.initialize();
