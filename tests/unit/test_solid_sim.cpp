@@ -243,7 +243,7 @@ TEST_CASE("a nearly incompressible spinning square (nu = 0.499) runs stably with
     for (std::size_t i = 0; i < p.n_owned; ++i) {
         Lz += p.m[i] * (p.x[i] * p.vy[i] - p.y[i] * p.vx[i]);
         I += p.m[i] * (p.x[i] * p.x[i] + p.y[i] * p.y[i]);
-        drho = std::max(drho, std::abs(p.rho[i] / 1000 - 1));
+        drho = std::max(drho, static_cast<double>(std::abs(p.rho[i] / 1000 - 1)));
     }
     CHECK(Lz / I == Approx(5.0).epsilon(0.01)); // still a rigid spin
     // volumetric strain stays at the acoustic noise of the start (the spin is switched on at

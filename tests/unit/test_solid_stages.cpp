@@ -253,7 +253,7 @@ TEST_CASE("solid stages: a rigid rotation only rotates the stress (Jaumann), als
     const solid::SolidParams& prm = P.stages.params().mat[0];
     double worst = 0;
     for (std::size_t i = 0; i < P.p.n_owned; ++i)
-        worst = std::max(worst, solid::symNorm(solid::symSub(P.ds(i), jaumann)));
+        worst = std::max(worst, static_cast<double>(solid::symNorm(solid::symSub(P.ds(i), jaumann))));
     CHECK(worst > 0.05 * 2 * prm.G * w); // a strain rate of > 5 % of the spin somewhere
 }
 
