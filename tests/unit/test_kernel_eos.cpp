@@ -117,8 +117,10 @@ TEST_CASE("Tait equation of state", "[fluid][eos]") {
     for (double r : {950.0, 999.0, 1000.0, 1003.0, 1050.0})
         CHECK(e.density(e.pressure(r)) == Approx(r).epsilon(tol(1e-13, 1e-5)));
     CHECK(e.soundSpeed(rho0) == Approx(c0).epsilon(tol(1e-15, 1e-6)));
-    // c^2 = dp/drho
-    const double r = 1020, d = 1e-4;
+    // c^2 = dp/drho, by a central difference whose step the build's real resolves (float's
+    // spacing at 1020 is 6e-5: a step of 0.1 leaves a rounding error of about 1e-5 relative
+    // and a truncation error of (d/r)^2 gamma^2 ~ 5e-7)
+    const double r = 1020, d = tol(1e-4, 1e-1);
     const double dpdr = (e.pressure(r + d) - e.pressure(r - d)) / (2 * d);
     CHECK(e.soundSpeed(r) * e.soundSpeed(r) == Approx(dpdr).epsilon(tol(1e-7, 1e-2)));
     // hydrostatic pressure at depth 1 m in water gives the density the scene builder uses

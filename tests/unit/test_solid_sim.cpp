@@ -6,6 +6,8 @@
 #include <amalgam/io/output_layout.hpp>
 #include <amalgam/solver/simulation.hpp>
 
+#include "precision.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -97,7 +99,8 @@ TEST_CASE("fixed solids never move and carry stress; solids move; dt follows c_P
     const double E = 2e6, nu = 0.3975, K = E / (3 * (1 - 2 * nu)), G = E / (2 * (1 + nu));
     const double cP = std::sqrt((K + 4 * G / 3) / 1000);
     const double h = cfg.sph.h_factor * cfg.sph.dx;
-    CHECK(sim.state().dt == Approx(cfg.time.cfl_acoustic * h / cP).epsilon(1e-12));
+    // dt is a few float operations on the deck's constants in a single build (~16 ulps)
+    CHECK(sim.state().dt == Approx(cfg.time.cfl_acoustic * h / cP).epsilon(test::tol(1e-12, 1e-6)));
     CHECK(sim.dtLimiter() == "acoustic");
     Particles& p = sim.particles();
     sortById(p);

@@ -132,19 +132,20 @@ TEST_CASE("solid stages: deck material -> SolidParams (cone auto, degrees, switc
     CHECK(p2.cone == solid::DPCone::PlaneStrainBui2008);
     CHECK(p2.phi == Approx(solid::kPi / 6).epsilon(1e-12));
     const double t = std::tan(solid::kPi / 6);
-    CHECK(p2.alpha == Approx(t / std::sqrt(9 + 12 * t * t)).epsilon(1e-12));
+    // the derived constants are a few float operations in a single build: 1e-6 is ~16 ulps
+    CHECK(p2.alpha == Approx(t / std::sqrt(9 + 12 * t * t)).epsilon(test::tol(1e-12, 1e-6)));
     CHECK(p2.plasticity);
     CHECK(p2.tension_cracking);
     CHECK(p2.stress_scaling);
     Config c3 = loadDeckFromString(solidDeck(3, "preset: dry_sand_30, tension_cracking: false"), "d.yaml");
     const solid::SolidParams p3 = solidParamsOf(c3.materials[0].solid, 3);
     CHECK(p3.cone == solid::DPCone::Compression3D);
-    CHECK(p3.alpha == Approx(2 * 0.5 / (std::sqrt(3.0) * 2.5)).epsilon(1e-12));
+    CHECK(p3.alpha == Approx(2 * 0.5 / (std::sqrt(3.0) * 2.5)).epsilon(test::tol(1e-12, 1e-6)));
     CHECK_FALSE(p3.tension_cracking);
     CHECK(configHasSolids(c3));
     // the acoustic time step uses the P-wave speed: sqrt((K + 4G/3)/rho0) > c0 = sqrt(K/rho0)
     const double E = 3.537e5, nu = 0.3, K = E / (3 * (1 - 2 * nu)), G = E / (2 * (1 + nu));
-    CHECK(maxSignalSpeed(c3) == Approx(std::sqrt((K + 4 * G / 3) / 1000)).epsilon(1e-12));
+    CHECK(maxSignalSpeed(c3) == Approx(std::sqrt((K + 4 * G / 3) / 1000)).epsilon(test::tol(1e-12, 1e-6)));
     CHECK(c3.materials[0].sound_speed == Approx(std::sqrt(K / 1000)).epsilon(1e-6));
 }
 
