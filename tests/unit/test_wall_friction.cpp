@@ -8,6 +8,8 @@
 #include <amalgam/solver/simulation.hpp>
 #include <amalgam/solver/solid_stages.hpp>
 
+#include "precision.hpp"
+
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -37,7 +39,9 @@ TEST_CASE("wallFriction: Coulomb bound against the slip, stick below it, the wal
         const Vec3 f = wallFriction(mu, push, none, Vec3{1, 0, 0}, Vec3{0.02, 0, 0}, dt);
         // trial = 0.02 + 0.01 * 1 = 0.03 <= 5 * 0.01: the friction cancels it exactly
         CHECK(f.x == Approx(-3.0));
-        CHECK(0.02 + dt * (1.0 + f.x) == Approx(0.0).margin(1e-15));
+        // in a single build the cancellation leaves a few float ulps of the 0.03 m/s trial
+        // velocity (ulp 1.9e-9)
+        CHECK(0.02 + dt * (1.0 + f.x) == Approx(0.0).margin(test::tol(1e-15, 1e-8)));
     }
     SECTION("the deviatoric wall traction already there uses up part of the bound") {
         const Vec3 f = wallFriction(mu, push, Vec3{-3, 0, 0}, Vec3{0, 0, 0}, Vec3{2, 0, 0}, dt);
@@ -53,7 +57,8 @@ TEST_CASE("wallFriction: Coulomb bound against the slip, stick below it, the wal
     SECTION("a push along a slanted wall: friction acts in the wall plane only") {
         const real s = real(std::sqrt(0.5));
         const Vec3 f = wallFriction(mu, Vec3{s * 10, s * 10, 0}, none, none, Vec3{1, 0, 0}, dt);
-        CHECK(f.x * s + f.y * s == Approx(0.0).margin(1e-12)); // tangential to the push
+        // tangential to the push; in a single build two terms of 3.5 cancel (ulp 2.4e-7)
+        CHECK(f.x * s + f.y * s == Approx(0.0).margin(test::tol(1e-12, 1e-6)));
         CHECK(std::sqrt(f.x * f.x + f.y * f.y) == Approx(5.0));
     }
 }
