@@ -216,7 +216,7 @@ void Simulation::accumulateStep(const StepMarks& m) {
     step_comm_ += comm;
     cost_compute_ += wall - comm;
     ++cost_steps_;
-    const std::size_t slot = static_cast<std::size_t>(steps_this_run_) % kRecentSteps;
+    const std::size_t slot = recentSlot(0);
     recent_compute_.resize(kRecentSteps);
     recent_compute_[slot] = wall - comm;
     if (!gpu_) {
@@ -621,9 +621,7 @@ double Simulation::computeTimeStep(std::string& limiter) const {
 }
 
 void Simulation::check(const char* where) {
-    std::string msg = localFailure();
-    if (!msg.empty()) msg = std::string(where) + ": " + msg;
-    verdict(msg);
+    verdict(localFailure(where));
 }
 
 void Simulation::verdict(const std::string& msg) {
@@ -634,7 +632,7 @@ void Simulation::verdict(const std::string& msg) {
     if (!ok) fail(msg);
 }
 
-std::string Simulation::localFailure() {
+std::string Simulation::localFailure(const char* where) {
     const double t0 = now();
     const int dim = cfg_.domain.dim;
     const long n = static_cast<long>(p_.n_owned);
@@ -693,7 +691,7 @@ std::string Simulation::localFailure() {
         msg = o.str();
     }
     t_.checks += now() - t0;
-    return msg;
+    return msg.empty() ? msg : std::string(where) + ": " + msg;
 }
 
 void Simulation::fail(const std::string& msg) {
@@ -786,8 +784,7 @@ void Simulation::step() {
     // this rank's check of the drift; its verdict is reduced with the step's (below), so no rank
     // waits here for the slowest rank's drift. A rank whose drift failed finishes the step on
     // those values (the grid clamps any position, NaN included); the step is then discarded
-    std::string failure = localFailure();
-    if (!failure.empty()) failure = "after the drift: " + failure;
+    std::string failure = localFailure("after the drift");
     tracePoint(kTraceDrift);
 
     rebuildNeighbors();
@@ -832,11 +829,7 @@ void Simulation::step() {
         particle_steps_ += static_cast<double>(comm_.sum(static_cast<std::int64_t>(p_.n_owned)));
         t_.reduce += now() - r0;
     }
-    if (failure.empty()) {
-        failure = localFailure();
-        if (!failure.empty()) failure = "after the step: " + failure;
-    }
-    verdict(failure);
+    verdict(failure.empty() ? localFailure("after the step") : failure);
 
     std::string lim;
     const double r0 = now();
@@ -1200,13 +1193,12 @@ Simulation::RecentSpread Simulation::recentSpread() const {
     RecentSpread r;
     const long steps = std::min<long>(steps_this_run_, static_cast<long>(kRecentSteps));
     if (steps <= 0 || recent_compute_.size() != kRecentSteps) return r;
-    // slot s % size holds the s-th step of this run (the step count moves on before accumulateStep)
     std::vector<double> mx(recent_compute_), sum(recent_compute_);
     comm_.maxInPlace(mx.data(), static_cast<int>(kRecentSteps));
     comm_.sumInPlace(sum.data(), static_cast<int>(kRecentSteps));
     double mine = 0;
     for (long j = 0; j < steps; ++j) {
-        const auto k = static_cast<std::size_t>((steps_this_run_ - j) % static_cast<long>(kRecentSteps));
+        const std::size_t k = recentSlot(j);
         r.step_max += mx[k];
         r.mean += sum[k];
         mine += recent_compute_[k];
@@ -1228,13 +1220,13 @@ void Simulation::timelineReport() {
     // per step: the first rank's start; every point relative to it; latest and earliest rank
     std::vector<double> start(ns), late(ns * np), early(ns * np);
     for (std::size_t j = 0; j < ns; ++j) {
-        const std::size_t slot = static_cast<std::size_t>(steps_this_run_ - static_cast<long>(j)) % kRecentSteps;
+        const std::size_t slot = recentSlot(static_cast<long>(j));
         start[j] = -trace_[slot * np + kTraceStart];
     }
     comm_.maxInPlace(start.data(), static_cast<int>(ns)); // -(earliest start)
     std::vector<double> mine(ns * np);
     for (std::size_t j = 0; j < ns; ++j) {
-        const std::size_t slot = static_cast<std::size_t>(steps_this_run_ - static_cast<long>(j)) % kRecentSteps;
+        const std::size_t slot = recentSlot(static_cast<long>(j));
         for (std::size_t k = 0; k < np; ++k) {
             mine[j * np + k] = trace_[slot * np + k] + start[j];
             late[j * np + k] = mine[j * np + k];

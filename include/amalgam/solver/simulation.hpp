@@ -196,8 +196,8 @@ private:
     void evaluate();  //!< rebuild + density/walls/forces at the current state
     //! Collective: the run stops (fail) when some rank's particles fail the run-time checks.
     void check(const char* where);
-    //! This rank's first failing particle and why ("" when none); local.
-    std::string localFailure();
+    //! This rank's first failing particle and why, after "where: " ("" when none); local.
+    std::string localFailure(const char* where);
     //! Collective: fail(msg) on every rank when some rank's msg is not empty.
     void verdict(const std::string& msg);
     //! True (on every rank) when some particle may end this step's drift more than skin/2
@@ -274,6 +274,11 @@ private:
     //! the rank report compares each step's slowest rank with the slowest on average.
     static constexpr std::size_t kRecentSteps = 256;
     std::vector<double> recent_compute_;
+    //! The slot of the step `back` steps before this run's latest (slot s % size holds the s-th
+    //! step; the step count moves on before accumulateStep).
+    std::size_t recentSlot(long back) const {
+        return static_cast<std::size_t>(steps_this_run_ - back) % kRecentSteps;
+    }
     //! When this rank passed each point of the recent steps (steady clock, the same on all ranks
     //! of a node), slot step % kRecentSteps: the rank report's timeline of a step.
     enum TracePoint : int { kTraceStart, kTraceMigrate, kTraceDrift, kTraceIndex, kTraceWalls, kTraceForces, kTraceArrive, kTraceEnd,
