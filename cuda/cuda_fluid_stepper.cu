@@ -522,6 +522,7 @@ struct CudaFluidStepper::Impl {
     std::uint8_t* wet{nullptr};         // ncell: the cell holds a particle that is not a wall
     std::uint32_t* task_count{nullptr}; // ncell + 1
     std::uint32_t* task_offset{nullptr}; // ncell + 1 (last = number of tasks)
+    std::uint32_t* task_cursor{nullptr}; // StepperOptions::dynamic_tasks: the passes' task counter
     uint2* tasks{nullptr};
     std::size_t task_cap{0};
     DeviceCheck* d_check{nullptr}; // [2]
@@ -619,6 +620,7 @@ struct CudaFluidStepper::Impl {
         cell_start = alloc<std::uint32_t>(std::size_t(ncell) + 1);
         task_count = alloc<std::uint32_t>(std::size_t(ncell) + 1);
         task_offset = alloc<std::uint32_t>(std::size_t(ncell) + 1);
+        if (opt.dynamic_tasks) task_cursor = alloc<std::uint32_t>(1);
         d_check = alloc<DeviceCheck>(2);
         d_dt = alloc<double>(1);
         d_stats = alloc<unsigned long long>(3);
@@ -813,6 +815,14 @@ struct CudaFluidStepper::Impl {
         return usesKindTasks()
                    ? TaskList{split.tasks, split.offset + 2 * std::size_t(ncell) + 1, split.slots, split.offset + ncell + 1}
                    : taskList();
+    }
+    //! T as a pass launches it: with the task counter, cleared on the stream, where
+    //! StepperOptions::dynamic_tasks (one counter serves every pass: they run in stream order).
+    TaskList launched(TaskList T) {
+        if (!opt.dynamic_tasks || opt.loop == LoopMode::PerParticle) return T;
+        AMALGAM_CUDA_CHECK(cudaMemsetAsync(task_cursor, 0, sizeof(std::uint32_t), stream));
+        T.cursor = task_cursor;
+        return T;
     }
     std::uint32_t n32() const { return static_cast<std::uint32_t>(n); }
 
@@ -1050,7 +1060,7 @@ struct CudaFluidStepper::Impl {
     void density() {
         requireGrid("computeDensitySummation");
         Scope t(*this, kDensity);
-        nk.density(fp, view(), grid, n32(), w0, rf[fRHO], opt.loop, otherTaskList(), stream);
+        nk.density(fp, view(), grid, n32(), w0, rf[fRHO], opt.loop, launched(otherTaskList()), stream);
     }
 
     void walls() {
@@ -1067,7 +1077,7 @@ struct CudaFluidStepper::Impl {
         const WallOut out{rf[fP], rf[fRHO], rf[fM], rf[fWVX], rf[fWVY], rf[fWVZ], wall_volume, wet};
         nk.wetCells(grid, static_cast<const std::int32_t*>(kind), ncell, wet, stream);
         wet_fresh = true;
-        nk.walls(fp, view(), grid, n32(), out, opt.loop, wallTaskList(), stream);
+        nk.walls(fp, view(), grid, n32(), out, opt.loop, launched(wallTaskList()), stream);
     }
 
     // ---- solid stages (solid_kernels.cuh), in the order of Simulation::step()
@@ -1085,7 +1095,7 @@ struct CudaFluidStepper::Impl {
         // correction run alone, without the walls since the rebuild, sums every wall)
         SolidStageView A = solidView();
         A.wet = wet_fresh ? wet : nullptr;
-        sk.correction(sp, fp, A, grid, n32(), solidLoop(), opt.solid_split, taskList(), stream);
+        sk.correction(sp, fp, A, grid, n32(), solidLoop(), opt.solid_split, launched(taskList()), stream);
     }
     void solidForces(const double* dt_dev, double dt) {
         requireSolids("computeSolidForces");
@@ -1101,7 +1111,7 @@ struct CudaFluidStepper::Impl {
                                   ? LoopMode::CellTasksQueued
                                   : solidLoop();
         sk.forces(sp, fp, solidView(), grid, n32(), continuity, dt_dev, dt, mode, opt.queue_drain, opt.solid_split,
-                  otherTaskList(), stream);
+                  launched(otherTaskList()), stream);
     }
     void solidCorrect(const double* dt_dev, double dt) {
         requireSolids("computeSolidCorrect");
@@ -1124,7 +1134,7 @@ struct CudaFluidStepper::Impl {
             // the fluid tasks leave the other slots alone: they get the zeros of forceZero
             for (int f : {fAX, fAY, fAZ, fDRHO}) AMALGAM_CUDA_CHECK(cudaMemsetAsync(rf[f], 0, n * sizeof(real), stream));
         }
-        nk.forces(fp, view(), grid, n32(), out, opt.loop, otherTaskList(), packed, stream);
+        nk.forces(fp, view(), grid, n32(), out, opt.loop, launched(otherTaskList()), packed, stream);
     }
 
     void kickDrift(const double* dt_dev, double dt) {

@@ -20,19 +20,34 @@
 
 namespace amalgam::gpu::detail {
 
-//! Persistent warps over the task list (static round robin): f(i, lane) for every slot i.
+//! Persistent warps over the task list: f(i, lane) for every slot i. A warp takes every
+//! nwarps-th task (static round robin), or, where the list has a cursor, its next task from the
+//! cursor (dynamic: a warp that drew cheap tasks takes more, so the pass does not wait for the
+//! warps whose tasks were dear).
 template <class F>
 __device__ __forceinline__ void forEachTask(const TaskList& T, F&& f) {
     const std::uint32_t lane = threadIdx.x & 31u;
-    const std::uint32_t warp = (blockIdx.x * blockDim.x + threadIdx.x) >> 5;
-    const std::uint32_t nwarps = (gridDim.x * blockDim.x) >> 5;
     const std::uint32_t count = *T.count;
-    for (std::uint32_t t = (T.first ? *T.first : 0u) + warp; t < count; t += nwarps) {
+    const std::uint32_t first = T.first ? *T.first : 0u;
+    auto run = [&](std::uint32_t t) {
         const uint2 task = T.tasks[t];
         const std::uint32_t e = task.x + lane;
         if (e < task.y) f(T.slots ? T.slots[e] : e, lane);
         __syncwarp();
+    };
+    if (T.cursor) {
+        for (;;) {
+            std::uint32_t t = 0;
+            if (lane == 0) t = atomicAdd(T.cursor, 1u);
+            t = first + __shfl_sync(0xffffffffu, t, 0);
+            if (t >= count) break;
+            run(t);
+        }
+        return;
     }
+    const std::uint32_t warp = (blockIdx.x * blockDim.x + threadIdx.x) >> 5;
+    const std::uint32_t nwarps = (gridDim.x * blockDim.x) >> 5;
+    for (std::uint32_t t = first + warp; t < count; t += nwarps) run(t);
 }
 
 // ---------------------------------------------------------------- queued neighbour loop
@@ -51,49 +66,51 @@ static_assert(kQueueDrainMin >= static_cast<std::uint32_t>(kScanUnroll) && kQueu
 //! and keeps the rest for later; the rest at the end. So f(j, x_ij, r^2) sees the pairs of
 //! forEachNeighborAt, in its order, with the same x_ij and r^2, while the expensive pair body
 //! runs with most lanes busy instead of the 15 % that pass the cut-off per candidate.
-//! `pos(k)` is candidate k's position.
+//! `pos(k)` is candidate k's position (k of either index type: signed while scanning).
 template <class Pos, class F>
 __device__ __forceinline__ void forEachNeighborQueued(const CellGridView& g, const Pos& pos, const Vec3& xi,
                                                       std::uint32_t self, real support2, std::uint32_t* mine,
                                                       std::uint32_t drain_limit, F&& f) {
-    // the lane's queue: entries mine[0], mine[32], ... in the order they were queued; tail is
-    // one past the last
-    std::uint32_t* tail = mine;
+    // the lane's queue: entries mine[0], mine[32], ..., mine[32 (queued - 1)] in the order
+    // they were queued. A count, not a moving pointer: indexed from the shared array's base,
+    // the writes stay 32-bit shared stores (a pointer carried around the loop became a 64-bit
+    // generic address, two more instructions and a spill per candidate; sm_90 SASS).
+    std::uint32_t queued = 0;
     // evaluate the oldest min(limit, queued) pairs, then move the rest to the front (cheaper
     // than a ring, whose index arithmetic every candidate's write would pay)
     auto drain = [&](std::uint32_t limit) {
-        const std::uint32_t queued = static_cast<std::uint32_t>(tail - mine) / 32;
         const std::uint32_t take = queued < limit ? queued : limit;
         for (std::uint32_t e = 0; e < take; ++e) {
             const std::uint32_t j = mine[32 * e];
-            const Vec3 xj = pos(j);
+            const Vec3 xj = pos(j); // unsigned, as f's reads of j: one address for both
             const Vec3 xij{xi.x - xj.x, xi.y - xj.y, xi.z - xj.z}; // forEachNeighborAt's expressions
             f(j, xij, norm2(xij));
         }
         for (std::uint32_t e = take; e < queued; ++e) mine[32 * (e - take)] = mine[32 * e];
-        tail -= 32 * take;
+        queued -= take;
     };
-    auto test = [&](std::uint32_t k) {
+    // k is signed so that k + u cannot wrap: the compiler then folds the unrolled candidates'
+    // addresses into one base and immediate offsets
+    auto test = [&](std::int32_t k) {
         const Vec3 xk = pos(k);
         const Vec3 xij{xi.x - xk.x, xi.y - xk.y, xi.z - xk.z};
         // written unconditionally, kept only by a hit: at most kQueue - 1 entries are queued
         // here (see the votes below), so the slot is in the queue
-        *tail = k;
-        tail += norm2(xij) < support2 && k != self ? 32 : 0;
+        mine[32 * queued] = static_cast<std::uint32_t>(k);
+        queued += norm2(xij) < support2 && static_cast<std::uint32_t>(k) != self ? 1u : 0u;
     };
-    std::uint32_t* const high = mine + 32 * (kQueue - kScanUnroll); // a vote drains past it
-    auto full = [&]() { return tail > high; };
+    auto full = [&]() { return queued > static_cast<std::uint32_t>(kQueue - kScanUnroll); }; // a vote drains past it
     const CellBlock b = neighborCells(g, xi.x, xi.y, xi.z);
     for (int kz = b.z0; kz <= b.z1; ++kz)
         for (int ky = b.y0; ky <= b.y1; ++ky) {
-            const std::uint32_t begin = g.cell_start[g.cellIndex(b.x0, ky, kz)];
-            const std::uint32_t end = g.cell_end[g.cellIndex(b.x1, ky, kz)];
+            const std::int32_t begin = static_cast<std::int32_t>(g.cell_start[g.cellIndex(b.x0, ky, kz)]);
+            const std::int32_t end = static_cast<std::int32_t>(g.cell_end[g.cellIndex(b.x1, ky, kz)]);
             // kScanUnroll candidates between two votes; after every vote at most kQueue -
             // kScanUnroll entries are queued, so the queue has room for the next group's hits
-            std::uint32_t k = begin;
+            std::int32_t k = begin;
             for (; k + kScanUnroll <= end; k += kScanUnroll) {
 #pragma unroll
-                for (int u = 0; u < kScanUnroll; ++u) test(k + static_cast<std::uint32_t>(u));
+                for (int u = 0; u < kScanUnroll; ++u) test(k + u);
                 if (__any_sync(__activemask(), full())) drain(drain_limit);
             }
             for (; k < end; ++k) {
@@ -107,7 +124,9 @@ __device__ __forceinline__ void forEachNeighborQueued(const CellGridView& g, con
 //! The positions of a SoA view as a candidate-position functor.
 struct SoaPositions {
     const real *x, *y, *z;
-    __device__ __forceinline__ Vec3 operator()(std::uint32_t k) const { return Vec3{x[k], y[k], z[k]}; }
+    //! Any index type: forEachNeighborQueued scans with signed ones, drains with unsigned.
+    template <class Index>
+    __device__ __forceinline__ Vec3 operator()(Index k) const { return Vec3{x[k], y[k], z[k]}; }
 };
 
 //! A neighbour loop for the HD stage bodies that take one (solidForceBodyWith): the queued

@@ -108,7 +108,7 @@ __device__ __forceinline__ void forceBody(const FluidParams& P, const FluidView&
 
 // Where a queued force pass reads particles: the SoA fields (CellTasksQueued) or the packed
 // copies (CellTasksPacked). point(j, xj) gives fluidPoint(P, V, j)'s values and j's position;
-// position(k) the position a candidate is tested at.
+// position(k) the position a candidate is tested at (any index type: forEachNeighborQueued).
 struct SoaSource {
     const FluidParams& P;
     const FluidView& V;
@@ -116,7 +116,10 @@ struct SoaSource {
         xj = position(j);
         return fluidPoint(P, V, j);
     }
-    __device__ __forceinline__ Vec3 position(std::uint32_t k) const { return Vec3{V.x[k], V.y[k], V.z[k]}; }
+    template <class Index>
+    __device__ __forceinline__ Vec3 position(Index k) const {
+        return Vec3{V.x[k], V.y[k], V.z[k]};
+    }
 };
 
 // The wall velocity only where a material is viscous (fluidPairOf reads it nowhere else); p
@@ -147,7 +150,8 @@ struct PackedSource {
         f.hgrad = c.hgrad;
         return f;
     }
-    __device__ __forceinline__ Vec3 position(std::uint32_t k) const {
+    template <class Index>
+    __device__ __forceinline__ Vec3 position(Index k) const {
         const Real4 a = xm[k];
         return Vec3{a.x, a.y, a.z};
     }
@@ -167,7 +171,7 @@ __device__ __forceinline__ void forceBodyQueued(const FluidParams& P, const Cell
     }
     FluidAccum acc;
     forEachNeighborQueued(
-        g, [&](std::uint32_t k) { return src.position(k); }, xi, i, P.support2, &queue[0][lane], out.queue_drain,
+        g, [&](auto k) { return src.position(k); }, xi, i, P.support2, &queue[0][lane], out.queue_drain,
         [&](std::uint32_t j, const Vec3& xij, real r2) {
             Vec3 xj;
             const FluidPoint J = src.point(j, xj);

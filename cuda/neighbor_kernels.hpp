@@ -25,6 +25,10 @@ struct TaskList {
     const std::uint32_t* count;          //!< device pointer to the end of the list's tasks
     const std::uint32_t* slots{nullptr}; //!< null: a task's entries are slots themselves
     const std::uint32_t* first{nullptr}; //!< device pointer to the first task; null: 0
+    //! Device counter, zero at the launch (the launcher clears it): each warp takes its next
+    //! task from it (dynamic) instead of every nwarps-th (static round robin). The tasks and
+    //! each task's sums are the same either way: only which warp runs a task changes.
+    std::uint32_t* cursor{nullptr};
 };
 
 //! Outputs of the wall stage (boundary particles only).

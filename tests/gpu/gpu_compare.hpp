@@ -259,8 +259,9 @@ inline double stepDevice(gpu::CudaFluidStepper& g, const Config& cfg, const Flui
 //! chunked reorder of small scenes (fused_gather_max = kChunkedReorderMax) and with one gather
 //! per field (0), in that order, then eagerly with kind tasks (kind_tasks on), with the queued
 //! solid force pass (queued_solid on), and with that and the full drain of the queued loops
-//! (queue_drain = kQueueDrainMax): seven downloads that must agree bitwise (the same
-//! per-particle sums in the same order, the same data moved).
+//! (queue_drain = kQueueDrainMax), and with kind tasks, the queued solid pass and tasks taken
+//! dynamically (dynamic_tasks): eight downloads that must agree bitwise (the same per-particle
+//! sums in the same order, the same data moved).
 inline std::vector<Particles> stepLaunchVariants(const Config& cfg, const FluidParams& fp, const Particles& start,
                                                  int steps) {
     std::vector<gpu::StepperOptions> opts;
@@ -278,6 +279,10 @@ inline std::vector<Particles> stepLaunchVariants(const Config& cfg, const FluidP
     opts.emplace_back();
     opts.back().queued_solid = true;
     opts.back().queue_drain = gpu::kQueueDrainMax;
+    opts.emplace_back();
+    opts.back().kind_tasks = true;
+    opts.back().queued_solid = true;
+    opts.back().dynamic_tasks = true;
     std::vector<Particles> res;
     for (const gpu::StepperOptions& opt : opts) {
         auto g = startedStepper(cfg, fp, start, opt);
@@ -293,6 +298,7 @@ inline std::string launchVariantName(std::size_t k) {
     if (k == 4) return "eager, one gather per field, kind tasks";
     if (k == 5) return "eager, one gather per field, queued solid force pass";
     if (k == 6) return "eager, one gather per field, queued solid force pass, full drain of the queues";
+    if (k == 7) return "eager, one gather per field, kind tasks, queued solid force pass, dynamic tasks";
     return std::string(k >= 2 ? "graph" : "eager") + (k % 2 == 0 ? ", chunked reorder" : ", one gather per field");
 }
 

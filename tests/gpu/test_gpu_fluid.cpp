@@ -182,30 +182,36 @@ TEST_CASE("Loop modes and the CUDA graph give the same sums", "[fluid][gpu]") {
     }
 }
 
-TEST_CASE("Tasks of one kind's slots give the sums of all-slot tasks, bitwise", "[fluid][gpu]") {
+TEST_CASE("Tasks of one kind's slots, and tasks taken dynamically, give the sums of all-slot tasks, bitwise",
+          "[fluid][gpu]") {
     // the density, wall and force passes over the fluid (wall) slots of each cell only
-    // (StepperOptions::kind_tasks) run the same per-particle sums in the same order
+    // (StepperOptions::kind_tasks) run the same per-particle sums in the same order; so do
+    // warps that take their tasks from a counter (dynamic_tasks) instead of round robin
     for (const Config& cfg : {deck3d(), deck2d({"sph.density=summation", "materials.water.viscosity=0.05"})}) {
         auto sim = makeSim(cfg);
         for (LoopMode mode : {LoopMode::CellTasks, LoopMode::CellTasksQueued, LoopMode::CellTasksPacked}) {
-            Particles r[2];
-            for (int k = 0; k < 2; ++k) {
+            Particles r[3];
+            for (int k = 0; k < 3; ++k) {
                 StepperOptions opt;
                 opt.loop = mode;
-                opt.kind_tasks = k == 0;
+                opt.kind_tasks = k != 1;
+                opt.dynamic_tasks = k == 2;
                 auto g = startedStepper(cfg, sim->fluidParams(), sim->particles(), opt);
                 stepDevice(*g, cfg, sim->fluidParams(), 10);
                 g->download(r[k]);
             }
-            INFO(cfg.domain.dim << "d, " << modeName(mode) << ": kind tasks vs all-slot tasks");
-            const std::size_t bytes = r[0].n_owned * sizeof(real);
-            REQUIRE(r[0].n_owned == r[1].n_owned);
-            CHECK(r[0].id == r[1].id);
-            CHECK(sameBits(r[0].x.data(), r[1].x.data(), bytes));
-            CHECK(sameBits(r[0].vx.data(), r[1].vx.data(), bytes));
-            CHECK(sameBits(r[0].rho.data(), r[1].rho.data(), bytes));
-            CHECK(sameBits(r[0].p.data(), r[1].p.data(), bytes));
-            CHECK(sameBits(r[0].ax.data(), r[1].ax.data(), bytes));
+            for (int k : {1, 2}) {
+                INFO(cfg.domain.dim << "d, " << modeName(mode) << ": kind tasks vs "
+                                    << (k == 1 ? "all-slot tasks" : "kind tasks taken dynamically"));
+                const std::size_t bytes = r[0].n_owned * sizeof(real);
+                REQUIRE(r[0].n_owned == r[k].n_owned);
+                CHECK(r[0].id == r[k].id);
+                CHECK(sameBits(r[0].x.data(), r[k].x.data(), bytes));
+                CHECK(sameBits(r[0].vx.data(), r[k].vx.data(), bytes));
+                CHECK(sameBits(r[0].rho.data(), r[k].rho.data(), bytes));
+                CHECK(sameBits(r[0].p.data(), r[k].p.data(), bytes));
+                CHECK(sameBits(r[0].ax.data(), r[k].ax.data(), bytes));
+            }
         }
     }
 }

@@ -155,6 +155,11 @@ struct StepperOptions {
     //! here (the tests' reference): the plain cell-task loop; the app turns it on (gpu.queued_solid,
     //! default true: 1.2-1.35x on the Table 2 scenes, H200).
     bool queued_solid{false};
+    //! The cell-task passes (density, walls, forces, the solid correction and force passes
+    //! unless split): each warp takes its next task from a counter instead of every nwarps-th
+    //! task (static round robin), so no warp finishes its share long after the others. The
+    //! same sums, the same bits (tested); one 4-byte clear before each pass.
+    bool dynamic_tasks{false};
     //! The cell-task modes on a solid deck: the correction and fused force passes split each
     //! task's neighbour loops over this many warps of a block (1: off; 2, 4 or kSolidSplitMax),
     //! each taking every split-th candidate of a row, and add the parts in order. For small
