@@ -146,8 +146,10 @@ TEST_CASE("artificial stress acts only between solids, with the f^n weight", "[s
     const FluidView V = L.view();
     auto S = L.field(L.s), R = L.field(L.R);
     std::uint32_t jx = 0;
+    // the lattice site at (dx, 0): sites are dx apart, so 1 % of dx finds it in either
+    // precision (a float position is not the double dx to 1e-12)
     for (std::uint32_t j = 1; j < L.x.size(); ++j)
-        if (std::abs(L.x[j] - L.dx) < 1e-12 && std::abs(L.y[j]) < 1e-12) jx = j;
+        if (std::abs(L.x[j] - L.dx) < 0.01 * L.dx && std::abs(L.y[j]) < 0.01 * L.dx) jx = j;
     REQUIRE(jx > 0);
     const Vec3 xij{-L.dx, 0, 0};
     const Vec3 gw = L.K.gradW(xij, L.dx);

@@ -188,6 +188,9 @@ TEST_CASE("solid stages: uniform straining of a block gives the Hooke stress rat
                 for (int b = 0; b < 3; ++b) Aid(a, b) = A[a][b];
             const SymTensor3 ideal = solid::symScale(2 * prm.G, solid::deviator(solid::symPart(Aid)));
             const double scale = solid::symNorm(ideal);
+            // the rates are sums over 30-80 neighbours and (corrected) a 3x3 inverse: in float
+            // about 10 ulps of the rate were measured (1.1e-6 relative), so 1e-5 in single
+            const double rel = test::tol(1e-10, 1e-5);
             std::size_t checked = 0, surface = 0;
             if (corr) CHECK(B.uncorrected == 0); // a block's corners still have det(M) > min_det
             for (std::size_t i = 0; i < B.p.n_owned; ++i) {
@@ -196,7 +199,7 @@ TEST_CASE("solid stages: uniform straining of a block gives the Hooke stress rat
                 if (corr) {
                     // first-order consistent: L = A exactly, at every particle (surfaces too)
                     REQUIRE(B.corrected(i));
-                    CHECK(solid::symNorm(solid::symSub(got, ideal)) < 1e-10 * scale);
+                    CHECK(solid::symNorm(solid::symSub(got, ideal)) < rel * scale);
                     surface += B.interior(i) ? 0 : 1;
                     continue;
                 }
@@ -205,7 +208,7 @@ TEST_CASE("solid stages: uniform straining of a block gives the Hooke stress rat
                 // plain sums: L_i = A M_i on the lattice; with s = 0 the rate is 2G dev(sym(L))
                 const Mat3 L = mul(A, B.moment(i));
                 const SymTensor3 expect = solid::symScale(2 * prm.G, solid::deviator(solid::symPart(L)));
-                CHECK(solid::symNorm(solid::symSub(got, expect)) < 1e-10 * scale);
+                CHECK(solid::symNorm(solid::symSub(got, expect)) < rel * scale);
                 // and M = I to within the lattice's kernel error (Wendland C2 at h = 1.3 dx:
                 // M = 0.974 I in 2D, 0.979 I in 3D)
                 CHECK(solid::symNorm(solid::symSub(got, ideal)) < 0.03 * scale);
@@ -216,7 +219,7 @@ TEST_CASE("solid stages: uniform straining of a block gives the Hooke stress rat
                 // continuity: drho = sum m_j v_ij . gradW_ij = -rho tr(A M)
                 double divL = 0;
                 for (int a = 0; a < 3; ++a) divL += L(a, a);
-                CHECK(B.p.drho[i] == Approx(-1000 * divL).epsilon(1e-9));
+                CHECK(B.p.drho[i] == Approx(-1000 * divL).epsilon(test::tol(1e-9, 1e-5)));
             }
             CHECK((corr ? surface : checked) > 0);
         }
@@ -241,10 +244,14 @@ TEST_CASE("solid stages: a rigid rotation only rotates the stress (Jaumann), als
     Mat3 W{};
     W(0, 1) = -w; W(1, 0) = w;
     const SymTensor3 jaumann = solid::jaumannTerm(W, s0);
-    // the corrected velocity gradient of a rigid rotation is the spin exactly: no strain rate
+    // the corrected velocity gradient of a rigid rotation is the spin exactly: no strain rate.
+    // In float the gradient's round-off (a few ulps of w) reaches the rate times 2G, which is
+    // 90x |jaumann| here: the bound is then 1e-5 of 2 G w (measured: 5e-7 of it)
+    const double G = B.stages.params().mat[0].G;
+    const double spin_bound = test::tol(1e-10 * solid::symNorm(jaumann), 1e-5 * 2 * G * w);
     for (std::size_t i = 0; i < B.p.n_owned; ++i) {
         INFO("particle " << i);
-        CHECK(solid::symNorm(solid::symSub(B.ds(i), jaumann)) < 1e-10 * solid::symNorm(jaumann));
+        CHECK(solid::symNorm(solid::symSub(B.ds(i), jaumann)) < spin_bound);
     }
     // |s| is unchanged by the rate: s : (Omega s - s Omega) = 0
     CHECK(std::abs(solid::ddot(s0, jaumann)) < 1e-12 * solid::symNorm(s0) * solid::symNorm(jaumann));
@@ -270,8 +277,8 @@ TEST_CASE("solid stages: after a step every sand particle lies on or inside the 
                 B.p.vy[k] = 0.5 * u(rng);
                 B.p.vz[k] = dim == 3 ? 0.5 * u(rng) : 0.0;
                 B.p.rho[k] = 1000 * (1 + 0.003 * u(rng)); // some in tension, some compressed
-                SymTensor3 s{2e3 * u(rng), 2e3 * u(rng), dim == 3 ? 2e3 * u(rng) : 0.0, 2e3 * u(rng),
-                             dim == 3 ? 2e3 * u(rng) : 0.0, 0};
+                auto r = [&](double a) { return static_cast<real>(a * u(rng)); }; // braces: in order
+                SymTensor3 s{r(2e3), r(2e3), dim == 3 ? r(2e3) : real(0), r(2e3), dim == 3 ? r(2e3) : real(0), 0};
                 s.zz = -(s.xx + s.yy);
                 B.setS(k, s);
             }
@@ -286,12 +293,14 @@ TEST_CASE("solid stages: after a step every sand particle lies on or inside the 
                 const SymTensor3 s = B.s(k);
                 const double pk = B.p.p[k];
                 const double f = solid::yieldFunction(s, pk, prm);
-                const double tol = 1e-10 * (solid::symNorm(s) + std::abs(pk) + prm.gamma_dp);
+                // float: the mapped state is a few ulps off the cone (measured 3e-8 of the scale)
+                const double tol = test::tol(1e-10, 1e-6) * (solid::symNorm(s) + std::abs(pk) + prm.gamma_dp);
                 INFO(preset << " dim " << dim << " particle " << k << " f = " << f);
                 CHECK(f <= tol);
                 // p never below the apex
                 CHECK(pk >= -prm.gamma_dp / (3 * prm.alpha) * (1 + 1e-12) - 1e-12);
-                CHECK(std::abs(s.trace()) <= 1e-9 * (1 + solid::symNorm(s)));
+                // float: the three diagonal entries of ~1 kPa carry 6e-5 Pa ulps each
+                CHECK(std::abs(s.trace()) <= test::tol(1e-9, 1e-6) * (1 + solid::symNorm(s)));
                 yielded += B.p.yielded[k] ? 1 : 0;
                 CHECK(B.p.eps_p[k] >= 0);
             }
@@ -332,7 +341,8 @@ TEST_CASE("solid stages: pure shear past yield follows the elastic-perfectly-pla
         REQUIRE(q <= ry * (1 + 1e-12));
         REQUIRE(std::abs(q - q_exact) <= 1.0001 * rate_q * dt);
     }
-    CHECK(solid::sqrtJ2(B.s(i)) == Approx(ry).epsilon(1e-12)); // on the surface at the end
+    // on the surface at the end (float: the scaling back and the step's sums, measured 4e-6)
+    CHECK(solid::sqrtJ2(B.s(i)) == Approx(ry).epsilon(test::tol(1e-12, 1e-5)));
     // plastic strain: sqrt(2/3) |e_p|, e_p = e_dot (t - t_y) once yielding
     const double T = steps * dt;
     const double ep_exact = std::sqrt(2.0 / 3.0) * std::sqrt(edot.ddot_self()) * (T - t_y);
@@ -366,8 +376,8 @@ TEST_CASE("solid stages: the force sums split over strided parts add up to the w
             b.p.y[k] += 0.1 * b.dx * u(rng);
             if (dim == 3) b.p.z[k] += 0.1 * b.dx * u(rng);
             b.p.rho[k] = 1000 * (1 + 0.01 * u(rng));
-            b.setS(k, SymTensor3{300 * u(rng), 100 * u(rng), dim == 3 ? 50 * u(rng) : 0.0, 200 * u(rng),
-                                 dim == 3 ? 80 * u(rng) : 0.0, 100 * u(rng)});
+            auto r = [&](double a) { return static_cast<real>(a * u(rng)); }; // braces: in order
+            b.setS(k, SymTensor3{r(300), r(100), dim == 3 ? r(50) : real(0), r(200), dim == 3 ? r(80) : real(0), r(100)});
         }
         b.cells.index(b.p);
         b.stages.predict(b.p, b.F, nullptr, 0); // pressure and artificial stress of the state
