@@ -60,7 +60,7 @@ TEST_CASE("dW/dr is the derivative of W and the gradient is antisymmetric", "[fl
                 CHECK(k.dWdr(r) == Approx(fd).epsilon(tol(1e-6, 1e-3)).margin(tol(1e-9, 1e-4) * k.W(0) / h));
                 CHECK(k.dWdr(r) <= 0);
             }
-            const Vec3 xij{0.031, -0.047, dim == 3 ? 0.022 : 0.0};
+            const Vec3 xij{real(0.031), real(-0.047), real(dim == 3 ? 0.022 : 0.0)};
             const double r = norm(xij);
             const Vec3 gi = k.gradW(xij, r), gj = k.gradW(-xij, r);
             CHECK(gi.x == -gj.x);
@@ -88,7 +88,7 @@ TEST_CASE("lattice sums: partition of unity, zero gradient sum, identity first m
                 for (int b = -R; b <= R; ++b)
                     for (int c = (dim == 3 ? -R : 0); c <= (dim == 3 ? R : 0); ++c) {
                         if (a == 0 && b == 0 && c == 0) continue;
-                        const Vec3 xj{a * dx, b * dx, c * dx};
+                        const Vec3 xj{real(a * dx), real(b * dx), real(c * dx)};
                         const Vec3 xij = -xj; // particle i at the origin
                         const double r = norm(xij);
                         sum += k.W(r) * vol;

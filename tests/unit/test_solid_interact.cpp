@@ -151,7 +151,7 @@ TEST_CASE("artificial stress acts only between solids, with the f^n weight", "[s
     for (std::uint32_t j = 1; j < L.x.size(); ++j)
         if (std::abs(L.x[j] - L.dx) < 0.01 * L.dx && std::abs(L.y[j]) < 0.01 * L.dx) jx = j;
     REQUIRE(jx > 0);
-    const Vec3 xij{-L.dx, 0, 0};
+    const Vec3 xij{real(-L.dx), 0, 0};
     const Vec3 gw = L.K.gradW(xij, L.dx);
     stressPair(P, L.K, V, S, R, 0, jx, L.dx, gw, acc);
     CHECK(acc.x == Approx(L.m[jx] * 1.0 * R0.xx * gw.x).epsilon(tol(1e-12, 1e-5))); // f = W(dx)/W(dx) = 1
