@@ -29,25 +29,22 @@ __device__ __forceinline__ void forEachTask(const TaskList& T, F&& f) {
     const std::uint32_t lane = threadIdx.x & 31u;
     const std::uint32_t count = *T.count;
     const std::uint32_t first = T.first ? *T.first : 0u;
-    auto run = [&](std::uint32_t t) {
+    // the next task: from the cursor (dynamic), or every nwarps-th (static); one call site of
+    // f, so the stage body is inlined once
+    auto claim = [&]() {
+        std::uint32_t t = 0;
+        if (lane == 0) t = atomicAdd(T.cursor, 1u);
+        return first + __shfl_sync(0xffffffffu, t, 0);
+    };
+    const std::uint32_t nwarps = (gridDim.x * blockDim.x) >> 5;
+    std::uint32_t t = T.cursor ? claim() : first + ((blockIdx.x * blockDim.x + threadIdx.x) >> 5);
+    while (t < count) {
         const uint2 task = T.tasks[t];
         const std::uint32_t e = task.x + lane;
         if (e < task.y) f(T.slots ? T.slots[e] : e, lane);
         __syncwarp();
-    };
-    if (T.cursor) {
-        for (;;) {
-            std::uint32_t t = 0;
-            if (lane == 0) t = atomicAdd(T.cursor, 1u);
-            t = first + __shfl_sync(0xffffffffu, t, 0);
-            if (t >= count) break;
-            run(t);
-        }
-        return;
+        t = T.cursor ? claim() : t + nwarps;
     }
-    const std::uint32_t warp = (blockIdx.x * blockDim.x + threadIdx.x) >> 5;
-    const std::uint32_t nwarps = (gridDim.x * blockDim.x) >> 5;
-    for (std::uint32_t t = first + warp; t < count; t += nwarps) run(t);
 }
 
 // ---------------------------------------------------------------- queued neighbour loop
@@ -63,14 +60,16 @@ static_assert(kQueueDrainMin >= static_cast<std::uint32_t>(kScanUnroll) && kQueu
 //! shared memory (`mine`: the lane's column of a [kQueue][32] array). When a lane's queue
 //! might not hold the next group's hits, every lane evaluates up to `drain`
 //! (kQueueDrainMin..kQueue, StepperOptions::queue_drain) of its queued pairs, oldest first,
-//! and keeps the rest for later; the rest at the end. So f(j, x_ij, r^2) sees the pairs of
-//! forEachNeighborAt, in its order, with the same x_ij and r^2, while the expensive pair body
-//! runs with most lanes busy instead of the 15 % that pass the cut-off per candidate.
-//! `pos(k)` is candidate k's position (k of either index type: signed while scanning).
-template <class Pos, class F>
-__device__ __forceinline__ void forEachNeighborQueued(const CellGridView& g, const Pos& pos, const Vec3& xi,
-                                                      std::uint32_t self, real support2, std::uint32_t* mine,
-                                                      std::uint32_t drain_limit, F&& f) {
+//! and keeps the rest for later; the rest at the end. `evalOldest(take)` evaluates the lane's
+//! oldest `take` queued pairs, mine[0], mine[32], ..., mine[32 (take - 1)], in that order
+//! (forEachNeighborQueued: one after the other; the packed force pass: each pair's loads one
+//! pair ahead). So the pairs are those of forEachNeighborAt, in its order, while the expensive
+//! pair body runs with most lanes busy instead of the 15 % that pass the cut-off per
+//! candidate. `pos(k)` is candidate k's position (k of either index type: signed while scanning).
+template <class Pos, class EvalOldest>
+__device__ __forceinline__ void scanQueued(const CellGridView& g, const Pos& pos, const Vec3& xi, std::uint32_t self,
+                                           real support2, std::uint32_t* mine, std::uint32_t drain_limit,
+                                           const EvalOldest& evalOldest) {
     // the lane's queue: entries mine[0], mine[32], ..., mine[32 (queued - 1)] in the order
     // they were queued. A count, not a moving pointer: indexed from the shared array's base,
     // the writes stay 32-bit shared stores (a pointer carried around the loop became a 64-bit
@@ -80,12 +79,7 @@ __device__ __forceinline__ void forEachNeighborQueued(const CellGridView& g, con
     // than a ring, whose index arithmetic every candidate's write would pay)
     auto drain = [&](std::uint32_t limit) {
         const std::uint32_t take = queued < limit ? queued : limit;
-        for (std::uint32_t e = 0; e < take; ++e) {
-            const std::uint32_t j = mine[32 * e];
-            const Vec3 xj = pos(j); // unsigned, as f's reads of j: one address for both
-            const Vec3 xij{xi.x - xj.x, xi.y - xj.y, xi.z - xj.z}; // forEachNeighborAt's expressions
-            f(j, xij, norm2(xij));
-        }
+        evalOldest(take);
         for (std::uint32_t e = take; e < queued; ++e) mine[32 * (e - take)] = mine[32 * e];
         queued -= take;
     };
@@ -119,6 +113,33 @@ __device__ __forceinline__ void forEachNeighborQueued(const CellGridView& g, con
             }
         }
     drain(kQueue);
+}
+
+//! scanQueued's drain that evaluates the pairs one after the other: f(j, x_ij, r^2) with
+//! forEachNeighborAt's x_ij and r^2. (A struct with a forced-inline call, not a lambda: nested
+//! lambdas changed nvcc's inlining, doubling the packed kernel's code and its spills.)
+template <class Pos, class F>
+struct SequentialDrain {
+    const Pos& pos;
+    const Vec3& xi;
+    const std::uint32_t* mine;
+    F& f;
+    __device__ __forceinline__ void operator()(std::uint32_t take) const {
+        for (std::uint32_t e = 0; e < take; ++e) {
+            const std::uint32_t j = mine[32 * e];
+            const Vec3 xj = pos(j); // unsigned, as f's reads of j: one address for both
+            const Vec3 xij{xi.x - xj.x, xi.y - xj.y, xi.z - xj.z}; // forEachNeighborAt's expressions
+            f(j, xij, norm2(xij));
+        }
+    }
+};
+
+//! scanQueued with the pairs evaluated one after the other (SequentialDrain).
+template <class Pos, class F>
+__device__ __forceinline__ void forEachNeighborQueued(const CellGridView& g, const Pos& pos, const Vec3& xi,
+                                                      std::uint32_t self, real support2, std::uint32_t* mine,
+                                                      std::uint32_t drain_limit, F&& f) {
+    scanQueued(g, pos, xi, self, support2, mine, drain_limit, SequentialDrain<Pos, F>{pos, xi, mine, f});
 }
 
 //! The positions of a SoA view as a candidate-position functor.

@@ -48,6 +48,15 @@ constexpr int kPackedMinBlocks = 9;
 #else
 constexpr int kPackedMinBlocks = 1;
 #endif
+//! The same for the packed pass with ForceOut::pipelined (the next pair's copies take 13 more
+//! registers): 7 blocks, 72 registers on sm_90. AMALGAM_PIPELINED_MIN_BLOCKS overrides it.
+#if defined(AMALGAM_PIPELINED_MIN_BLOCKS)
+constexpr int kPipelinedMinBlocks = AMALGAM_PIPELINED_MIN_BLOCKS;
+#elif defined(__CUDA_ARCH__) && (__CUDA_ARCH__ == 800 || __CUDA_ARCH__ >= 900)
+constexpr int kPipelinedMinBlocks = 7;
+#else
+constexpr int kPipelinedMinBlocks = 1;
+#endif
 
 // ---------------------------------------------------------------- per-particle bodies
 
@@ -122,34 +131,40 @@ struct SoaSource {
     }
 };
 
+// One neighbour's packed copies as loaded, before PackedSource::unpack.
+struct PackedRaw {
+    Real4 a, b;
+    PackedAux c;
+};
+
 // The wall velocity only where a material is viscous (fluidPairOf reads it nowhere else); p
 // is not in the copies (fluidPairOf reads only p / rho^2).
 template <bool Viscous>
 struct PackedSource {
+    static constexpr bool kViscous = Viscous;
     const Real4* __restrict__ xm;
     const Real4* __restrict__ vr;
     const PackedAux* __restrict__ aux;
     const FluidView& V;
     __device__ __forceinline__ PackedSource(const PackedFluid& Q, const FluidView& V_)
         : xm(Q.xm), vr(Q.vr), aux(Q.aux), V(V_) {}
-    __device__ __forceinline__ FluidPoint point(std::uint32_t j, Vec3& xj) const {
-        const Real4 a = xm[j];
-        const Real4 b = vr[j];
-        const PackedAux c = aux[j];
-        xj = Vec3{a.x, a.y, a.z};
+    __device__ __forceinline__ PackedRaw raw(std::uint32_t j) const { return PackedRaw{xm[j], vr[j], aux[j]}; }
+    __device__ __forceinline__ FluidPoint unpack(std::uint32_t j, const PackedRaw& r, Vec3& xj) const {
+        xj = Vec3{r.a.x, r.a.y, r.a.z};
         FluidPoint f;
-        f.v = Vec3{b.x, b.y, b.z};
-        f.rho = b.w;
-        f.m = a.w;
-        f.kind = c.kind_material & 0xffff;
-        f.material = c.kind_material >> 16;
+        f.v = Vec3{r.b.x, r.b.y, r.b.z};
+        f.rho = r.b.w;
+        f.m = r.a.w;
+        f.kind = r.c.kind_material & 0xffff;
+        f.material = r.c.kind_material >> 16;
         if (Viscous) f.wv = Vec3{V.wvx[j], V.wvy[j], V.wvz[j]};
         f.inv_rho = real(1) / f.rho; // as fluidPointQuotients; read only for particle i
-        f.pr2 = c.pr2;
-        f.vol = c.vol;
-        f.hgrad = c.hgrad;
+        f.pr2 = r.c.pr2;
+        f.vol = r.c.vol;
+        f.hgrad = r.c.hgrad;
         return f;
     }
+    __device__ __forceinline__ FluidPoint point(std::uint32_t j, Vec3& xj) const { return unpack(j, raw(j), xj); }
     template <class Index>
     __device__ __forceinline__ Vec3 position(Index k) const {
         const Real4 a = xm[k];
@@ -157,9 +172,44 @@ struct PackedSource {
     }
 };
 
-// The force sum over the queued neighbour loop (forEachNeighborQueued): the pairs of
-// forEachNeighborAt in its order, evaluated with most lanes of the group busy.
-template <class Source>
+// scanQueued's drain for the packed force pass with ForceOut::pipelined: pair e + 1's loads
+// (its queue entry and three 16-byte copies) are issued before pair e's body, so their latency
+// overlaps that body's arithmetic (nvcc does not hoist loads across the body's branches). The
+// same pairs, values, expressions and order as SequentialDrain: the same bits.
+template <bool Viscous>
+struct PipelinedForceDrain {
+    const FluidParams& P;
+    const PackedSource<Viscous>& src;
+    const FluidPoint& I;
+    const Vec3& xi;
+    const std::uint32_t* mine;
+    FluidAccum& acc;
+    __device__ __forceinline__ void eval(std::uint32_t j, const PackedRaw& d) const {
+        Vec3 xj;
+        const FluidPoint J = src.unpack(j, d, xj);
+        const Vec3 xij{xi.x - xj.x, xi.y - xj.y, xi.z - xj.z}; // forEachNeighborAt's expressions
+        fluidPairOf(P, I, J, xij, norm2(xij), acc);
+    }
+    // two buffers in turn (unrolled by two), so no register copies between pairs
+    __device__ __forceinline__ void operator()(std::uint32_t take) const {
+        if (take == 0) return;
+        std::uint32_t j0 = mine[0], j1 = 0;
+        PackedRaw d0 = src.raw(j0), d1{};
+        for (std::uint32_t e = 0;;) {
+            if (e + 1 < take) d1 = src.raw(j1 = mine[32 * (e + 1)]);
+            eval(j0, d0);
+            if (++e == take) break;
+            if (e + 1 < take) d0 = src.raw(j0 = mine[32 * (e + 1)]);
+            eval(j1, d1);
+            if (++e == take) break;
+        }
+    }
+};
+
+// The force sum over the queued neighbour loop (scanQueued): the pairs of forEachNeighborAt in
+// its order, evaluated with most lanes of the group busy; one after the other, or (Pipelined,
+// packed copies only) with each pair's loads one pair ahead.
+template <bool Pipelined, class Source>
 __device__ __forceinline__ void forceBodyQueued(const FluidParams& P, const CellGridView& g, std::uint32_t i,
                                                 const ForceOut& out, const Source& src, std::uint32_t (*queue)[32],
                                                 std::uint32_t lane) {
@@ -170,13 +220,19 @@ __device__ __forceinline__ void forceBodyQueued(const FluidParams& P, const Cell
         return;
     }
     FluidAccum acc;
-    forEachNeighborQueued(
-        g, [&](auto k) { return src.position(k); }, xi, i, P.support2, &queue[0][lane], out.queue_drain,
-        [&](std::uint32_t j, const Vec3& xij, real r2) {
-            Vec3 xj;
-            const FluidPoint J = src.point(j, xj);
-            fluidPairOf(P, I, J, xij, r2, acc);
-        });
+    std::uint32_t* mine = &queue[0][lane];
+    const auto pos = [&](auto k) { return src.position(k); };
+    if constexpr (Pipelined) {
+        scanQueued(g, pos, xi, i, P.support2, mine, out.queue_drain,
+                   PipelinedForceDrain<Source::kViscous>{P, src, I, xi, mine, acc});
+    } else {
+        forEachNeighborQueued(g, pos, xi, i, P.support2, mine, out.queue_drain,
+                              [&](std::uint32_t j, const Vec3& xij, real r2) {
+                                  Vec3 xj;
+                                  const FluidPoint J = src.point(j, xj);
+                                  fluidPairOf(P, I, J, xij, r2, acc);
+                              });
+    }
     forceStore(P, i, acc, out);
 }
 
@@ -227,17 +283,31 @@ __global__ void __launch_bounds__(kNeighborBlock)
     __shared__ std::uint32_t queue[kNeighborBlock / 32][kQueue][32];
     std::uint32_t(*mine)[32] = queue[threadIdx.x >> 5];
     const SoaSource src{P, V};
-    forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) { forceBodyQueued(P, g, i, out, src, mine, lane); });
+    forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) { forceBodyQueued<false>(P, g, i, out, src, mine, lane); });
+}
+
+template <bool Viscous, bool Pipelined>
+__device__ __forceinline__ void forceTasksPackedBody(const FluidParams& P, const FluidView& V, const CellGridView& g,
+                                                     const TaskList& T, const ForceOut& out, const PackedFluid& Q) {
+    __shared__ std::uint32_t queue[kNeighborBlock / 32][kQueue][32];
+    std::uint32_t(*mine)[32] = queue[threadIdx.x >> 5];
+    const PackedSource<Viscous> src{Q, V};
+    forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) { forceBodyQueued<Pipelined>(P, g, i, out, src, mine, lane); });
 }
 
 template <bool Viscous>
 __global__ void __launch_bounds__(kNeighborBlock, kPackedMinBlocks)
     forceTasksPacked(const __grid_constant__ FluidParams P, const FluidView V, const CellGridView g,
                      const TaskList T, const ForceOut out, const PackedFluid Q) {
-    __shared__ std::uint32_t queue[kNeighborBlock / 32][kQueue][32];
-    std::uint32_t(*mine)[32] = queue[threadIdx.x >> 5];
-    const PackedSource<Viscous> src{Q, V};
-    forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) { forceBodyQueued(P, g, i, out, src, mine, lane); });
+    forceTasksPackedBody<Viscous, false>(P, V, g, T, out, Q);
+}
+
+// The pipelined drain keeps a second neighbour's copies in registers: its own launch bound.
+template <bool Viscous>
+__global__ void __launch_bounds__(kNeighborBlock, kPipelinedMinBlocks)
+    forceTasksPackedPipelined(const __grid_constant__ FluidParams P, const FluidView V, const CellGridView g,
+                              const TaskList T, const ForceOut out, const PackedFluid Q) {
+    forceTasksPackedBody<Viscous, true>(P, V, g, T, out, Q);
 }
 
 __global__ void wetCellsKernel(const CellGridView g, const std::int32_t* kind, std::uint32_t ncell,
@@ -295,6 +365,14 @@ void launchWalls(const FluidParams& P, const FluidView& V, const CellGridView& g
     AMALGAM_CUDA_LAUNCHED("walls");
 }
 
+// One of the packed force kernels over a persistent grid (its size asked once per kernel).
+template <auto Kernel>
+void launchPacked(const FluidParams& P, const FluidView& V, const CellGridView& g, const TaskList& T,
+                  const ForceOut& out, const PackedFluid& Q, cudaStream_t s) {
+    static const unsigned int blocks = persistentBlocks(Kernel, kNeighborBlock);
+    Kernel<<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, out, Q);
+}
+
 void launchForces(const FluidParams& P, const FluidView& V, const CellGridView& g, std::uint32_t n,
                   const ForceOut& out, LoopMode mode, const TaskList& T, const PackedFluid& Q, cudaStream_t s) {
     if (n == 0) return;
@@ -308,12 +386,12 @@ void launchForces(const FluidParams& P, const FluidView& V, const CellGridView& 
         forceTasksQueued<<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, out);
     } else {
         // without a viscous material the pass reads no wall velocity (a kernel of its own)
-        if (P.viscous) {
-            static const unsigned int blocks = persistentBlocks(forceTasksPacked<true>, kNeighborBlock);
-            forceTasksPacked<true><<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, out, Q);
+        if (out.pipelined) {
+            if (P.viscous) launchPacked<forceTasksPackedPipelined<true>>(P, V, g, T, out, Q, s);
+            else launchPacked<forceTasksPackedPipelined<false>>(P, V, g, T, out, Q, s);
         } else {
-            static const unsigned int blocks = persistentBlocks(forceTasksPacked<false>, kNeighborBlock);
-            forceTasksPacked<false><<<blocks, kNeighborBlock, 0, s>>>(P, V, g, T, out, Q);
+            if (P.viscous) launchPacked<forceTasksPacked<true>>(P, V, g, T, out, Q, s);
+            else launchPacked<forceTasksPacked<false>>(P, V, g, T, out, Q, s);
         }
     }
     AMALGAM_CUDA_LAUNCHED("forces");
