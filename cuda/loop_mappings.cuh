@@ -116,8 +116,7 @@ __device__ __forceinline__ void scanQueued(const CellGridView& g, const Pos& pos
 }
 
 //! scanQueued's drain that evaluates the pairs one after the other: f(j, x_ij, r^2) with
-//! forEachNeighborAt's x_ij and r^2. (A struct with a forced-inline call, not a lambda: nested
-//! lambdas changed nvcc's inlining, doubling the packed kernel's code and its spills.)
+//! forEachNeighborAt's x_ij and r^2.
 template <class Pos, class F>
 struct SequentialDrain {
     const Pos& pos;
