@@ -2,6 +2,7 @@
 // particle the same neighbour sum as one rank does (with and without periodic boundaries),
 // a ghost refresh sends exactly the field groups it is asked for, and the split refresh
 // (beginRefresh / finishRefresh) with isInterior serves the overlap of exchange and interior work.
+#include "../unit/precision.hpp"
 #include "mpi_test_util.hpp"
 
 #include <amalgam/comm/communicator.hpp>
@@ -102,7 +103,7 @@ TEST_CASE("migration keeps every particle, every field and the total mass", "[mp
     Communicator comm;
     for (int dim : {2, 3}) {
         for (bool periodic : {false, true}) {
-            const Vec3 lo{-0.5, 0.25, dim == 3 ? -1.0 : 0.0}, hi{1.5, 1.0, dim == 3 ? 0.5 : 0.0};
+            const Vec3 lo{-0.5, 0.25, real(dim == 3 ? -1.0 : 0.0)}, hi{1.5, 1.0, real(dim == 3 ? 0.5 : 0.0)};
             const std::size_t n = 5000;
             Particles p = randomCloud(n, dim, lo, hi, 7u + dim, comm.size(), comm.rank());
             const Snapshot before = gather(p);
@@ -220,7 +221,7 @@ TEST_CASE("halo: summation density on many ranks equals one rank's for every par
     auto solo = comm.split(comm.rank() == 0 ? 0 : 1);
     for (int dim : {2, 3}) {
         for (bool periodic : {false, true}) {
-            const Vec3 lo{0, 0, 0}, hi{1.0, 0.6, dim == 3 ? 0.5 : 0.0};
+            const Vec3 lo{0, 0, 0}, hi{1.0, 0.6, real(dim == 3 ? 0.5 : 0.0)};
             const std::size_t n = dim == 2 ? 4000 : 6000;
             const real h = dim == 2 ? real(0.02) : real(0.04);
             const Kernel K(KernelType::WendlandC2, dim, h);
@@ -259,7 +260,8 @@ TEST_CASE("halo: summation density on many ranks equals one rank's for every par
                     }
                     worst = std::max(worst, std::abs(r - rb[i]) / r);
                 }
-                brute_ok = worst < 1e-12;
+                // float: one-signed sums of 10-60 terms, a few ulps each (measured 4e-7 to 1.6e-6)
+                brute_ok = worst < test::tol(1e-12, 1e-5);
             }
             INFO("dim " << dim << (periodic ? " periodic" : "") << ": " << comm.size()
                         << " ranks vs 1; worst relative difference to the O(N^2) sum " << worst);
@@ -339,7 +341,7 @@ TEST_CASE("ghost refresh sends only the requested, modified field groups", "[mpi
             if (!ok) break;
             const double shift = all_x[static_cast<std::size_t>(k)] - ox[o];
             ok = ok && orho[o] == all_rho[static_cast<std::size_t>(k)] &&
-                 (shift == 0 || std::abs(std::abs(shift) - 1.0) < 1e-12);
+                 (shift == 0 || std::abs(std::abs(shift) - 1.0) < test::tol(1e-12, 1e-6)); // float: x + 1 rounds to ulp(2)
         }
     }
     MPI_CHECK(rootSays(ok));

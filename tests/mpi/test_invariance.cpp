@@ -59,9 +59,12 @@ TEST_CASE("2D dam break: the same particles, bitwise, on any number of ranks", "
     const RunResult ser = runSerial(cfg, t);
     Diff d;
     if (worldRank() == 0) d = compare(par.snap, ser.snap);
-    INFO(worldSize() << " ranks vs 1: " << par.steps << " steps, " << par.redistributions << " redistributions, "
-                     << par.rebalances << " rebalances, " << par.migrated << " particle migrations; " << d.text());
-    MPI_REQUIRE(rootSays(par.snap.size() == 1086 || worldRank() != 0));
+    INFO(worldSize() << " ranks vs 1: " << par.snap.size() << " particles, " << par.steps << " steps, "
+                     << par.redistributions << " redistributions, " << par.rebalances << " rebalances, "
+                     << par.migrated << " particle migrations; " << d.text());
+    // the scene's size: in float one lattice site at the box's edge rounds outside (1085)
+    const std::size_t n_scene = sizeof(real) == sizeof(double) ? 1086 : 1085;
+    MPI_REQUIRE(rootSays(par.snap.size() == n_scene || worldRank() != 0));
     MPI_REQUIRE(rootSays(d.same_ids || worldRank() != 0));
     MPI_CHECK(rootSays(par.steps == ser.steps || worldRank() != 0));
     // tolerance: none. Every particle's neighbour sum runs in the same (cell, id) order at any
