@@ -36,26 +36,30 @@ namespace amalgam::gpu::detail {
 namespace {
 
 constexpr int kNeighborBlock = 128;
-//! Blocks per multiprocessor the packed force pass is compiled for: on sm_80 and sm_90 (2048
-//! threads per SM), 9 keeps it at 56 registers (56 % occupancy; the shared queues allow 13
-//! blocks). Other architectures (fewer threads per SM, e.g. nvcc's default sm_75) leave the
-//! count to the compiler.
-//! AMALGAM_PACKED_MIN_BLOCKS (a compile definition) overrides it, for occupancy studies.
-#if defined(AMALGAM_PACKED_MIN_BLOCKS)
-constexpr int kPackedMinBlocks = AMALGAM_PACKED_MIN_BLOCKS;
-#elif defined(__CUDA_ARCH__) && (__CUDA_ARCH__ == 800 || __CUDA_ARCH__ >= 900)
-constexpr int kPackedMinBlocks = 9;
+//! Blocks per multiprocessor a packed force pass is compiled for (its __launch_bounds__
+//! minimum): `n` on sm_80 and sm_90 (2048 threads per SM), else 1, which leaves the count to
+//! the compiler (fewer threads per SM, e.g. nvcc's default sm_75).
+constexpr int packedBlocks(int n) {
+#if defined(__CUDA_ARCH__) && (__CUDA_ARCH__ == 800 || __CUDA_ARCH__ >= 900)
+    return n;
 #else
-constexpr int kPackedMinBlocks = 1;
+    (void)n;
+    return 1;
 #endif
-//! The same for the packed pass with ForceOut::pipelined (the next pair's copies take 13 more
-//! registers): 7 blocks, 72 registers on sm_90. AMALGAM_PIPELINED_MIN_BLOCKS overrides it.
-#if defined(AMALGAM_PIPELINED_MIN_BLOCKS)
-constexpr int kPipelinedMinBlocks = AMALGAM_PIPELINED_MIN_BLOCKS;
-#elif defined(__CUDA_ARCH__) && (__CUDA_ARCH__ == 800 || __CUDA_ARCH__ >= 900)
-constexpr int kPipelinedMinBlocks = 7;
+}
+//! The packed pass: 9 keeps it at 56 registers (56 % occupancy; the shared queues allow 13
+//! blocks). With ForceOut::pipelined the next pair's copies take 13 more registers: 7 blocks,
+//! 72 registers on sm_90. The compile definitions AMALGAM_PACKED_MIN_BLOCKS and
+//! AMALGAM_PIPELINED_MIN_BLOCKS override them, for occupancy studies.
+#ifdef AMALGAM_PACKED_MIN_BLOCKS
+constexpr int kPackedMinBlocks = AMALGAM_PACKED_MIN_BLOCKS;
 #else
-constexpr int kPipelinedMinBlocks = 1;
+constexpr int kPackedMinBlocks = packedBlocks(9);
+#endif
+#ifdef AMALGAM_PIPELINED_MIN_BLOCKS
+constexpr int kPipelinedMinBlocks = AMALGAM_PIPELINED_MIN_BLOCKS;
+#else
+constexpr int kPipelinedMinBlocks = packedBlocks(7);
 #endif
 
 // ---------------------------------------------------------------- per-particle bodies
@@ -141,7 +145,6 @@ struct PackedRaw {
 // is not in the copies (fluidPairOf reads only p / rho^2).
 template <bool Viscous>
 struct PackedSource {
-    static constexpr bool kViscous = Viscous;
     const Real4* __restrict__ xm;
     const Real4* __restrict__ vr;
     const PackedAux* __restrict__ aux;
@@ -176,10 +179,10 @@ struct PackedSource {
 // (its queue entry and three 16-byte copies) are issued before pair e's body, so their latency
 // overlaps that body's arithmetic (nvcc does not hoist loads across the body's branches). The
 // same pairs, values, expressions and order as SequentialDrain: the same bits.
-template <bool Viscous>
+template <class Source>
 struct PipelinedForceDrain {
     const FluidParams& P;
-    const PackedSource<Viscous>& src;
+    const Source& src;
     const FluidPoint& I;
     const Vec3& xi;
     const std::uint32_t* mine;
@@ -224,7 +227,7 @@ __device__ __forceinline__ void forceBodyQueued(const FluidParams& P, const Cell
     const auto pos = [&](auto k) { return src.position(k); };
     if constexpr (Pipelined) {
         scanQueued(g, pos, xi, i, P.support2, mine, out.queue_drain,
-                   PipelinedForceDrain<Source::kViscous>{P, src, I, xi, mine, acc});
+                   PipelinedForceDrain<Source>{P, src, I, xi, mine, acc});
     } else {
         forEachNeighborQueued(g, pos, xi, i, P.support2, mine, out.queue_drain,
                               [&](std::uint32_t j, const Vec3& xij, real r2) {
