@@ -1213,7 +1213,8 @@ struct CudaFluidStepper::Impl {
             return;
         }
         Scope t(*this, kForces);
-        const ForceOut out{rf[fAX], rf[fAY], rf[fAZ], rf[fDRHO], cfg.domain.dim, continuity, opt.queue_drain};
+        const ForceOut out{rf[fAX],   rf[fAY],          rf[fAZ],        rf[fDRHO], cfg.domain.dim,
+                           continuity, opt.queue_drain, opt.lean_pairs};
         if (usesPacked()) nk.pack(fp, view(), n32(), packed, stream);
         if (usesKindTasks() && n > 0) {
             // the fluid tasks leave the other slots alone: they get the zeros of forceZero

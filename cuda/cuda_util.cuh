@@ -39,4 +39,9 @@ __device__ __forceinline__ double mulRn(double a, double b) { return __dmul_rn(a
 __device__ __forceinline__ float addRn(float a, float b) { return __fadd_rn(a, b); }
 __device__ __forceinline__ double addRn(double a, double b) { return __dadd_rn(a, b); }
 
+//! v unchanged, but as the result of an (empty) asm: the compiler can no longer recompute it
+//! from where it came from (e.g. load it again from read-only memory instead of keeping it).
+__device__ __forceinline__ void opaque(float& v) { asm("" : "+f"(v)); }
+__device__ __forceinline__ void opaque(double& v) { asm("" : "+d"(v)); }
+
 } // namespace amalgam::gpu::detail

@@ -50,7 +50,7 @@ __device__ __forceinline__ void forEachTask(const TaskList& T, F&& f) {
 
 // ---------------------------------------------------------------- queued neighbour loop
 
-constexpr int kQueue = 32;     //!< queued pairs per lane
+constexpr int kQueue = static_cast<int>(kQueueDrainMax); //!< queued pairs per lane
 constexpr int kScanUnroll = 4; //!< candidates tested between two votes
 static_assert(kQueueDrainMin >= static_cast<std::uint32_t>(kScanUnroll) && kQueueDrainMax == kQueue,
               "a drain must make room for a group, and the largest drains a whole queue");
@@ -76,8 +76,8 @@ __device__ __forceinline__ void drainOldest(std::uint32_t* mine, std::uint32_t& 
 //! (kQueueDrainMin..kQueue, StepperOptions::queue_drain) of its queued pairs, oldest first,
 //! and keeps the rest for later; the rest at the end. `evalOldest(take)` evaluates the lane's
 //! oldest `take` queued pairs, mine[0], mine[32], ..., mine[32 (take - 1)], in that order
-//! (forEachNeighborQueued: one after the other; the packed force pass: each pair's loads one
-//! pair ahead). So the pairs are those of forEachNeighborAt, in its order, while the expensive
+//! (forEachNeighborQueued's SequentialDrain, for the force and wall passes: one after the
+//! other). So the pairs are those of forEachNeighborAt, in its order, while the expensive
 //! pair body runs with most lanes busy instead of the 15 % that pass the cut-off per
 //! candidate. `pos(k)` is candidate k's position (k of either index type: signed while scanning).
 template <class Pos, class EvalOldest>

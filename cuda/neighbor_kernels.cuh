@@ -161,6 +161,10 @@ struct PackedSource {
         f.v = Vec3{r.b.x, r.b.y, r.b.z};
         f.rho = r.b.w;
         f.m = r.a.w;
+        // the mass is read last in the pair body: an opaque copy keeps it in its register,
+        // where nvcc would otherwise load it again (one more L1 request per pair, which the pass
+        // is bound by; sm_90 SASS of the lean kernel)
+        opaque(f.m);
         f.kind = r.c.kind_material & 0xffff;
         f.material = r.c.kind_material >> 16;
         if (Viscous) f.wv = Vec3{V.wvx[j], V.wvy[j], V.wvz[j]};
@@ -180,7 +184,7 @@ struct PackedSource {
 
 // The force sum over the queued neighbour loop (scanQueued): the pairs of forEachNeighborAt in
 // its order, evaluated one after the other with most lanes of the group busy.
-template <bool Rows, class Source>
+template <bool Rows, class Source, class Spec = RuntimePairs>
 __device__ __forceinline__ void forceBodyQueued(const FluidParams& P, const CellGridView& g, std::uint32_t i,
                                                 const ForceOut& out, const Source& src, std::uint32_t (*queue)[32],
                                                 std::uint32_t lane) {
@@ -197,7 +201,7 @@ __device__ __forceinline__ void forceBodyQueued(const FluidParams& P, const Cell
                           [&](std::uint32_t j, const Vec3& xij, real r2) {
                               Vec3 xj;
                               const FluidPoint J = src.point(j, xj);
-                              fluidPairOf(P, I, J, xij, r2, acc);
+                              fluidPairOf<Spec>(P, I, J, xij, r2, acc);
                           });
     forceStore(P, i, acc, out);
 }
@@ -271,14 +275,17 @@ __global__ void __launch_bounds__(kNeighborBlock)
     forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) { forceBodyQueued<Rows>(P, g, i, out, src, mine, lane); });
 }
 
-template <bool Viscous, bool Rows>
+// Spec: fluidPairOf's policy (LeanPairs where leanPairsApply holds and ForceOut::lean asks for it).
+template <bool Viscous, bool Rows, class Spec = RuntimePairs>
 __global__ void __launch_bounds__(kNeighborBlock, kPackedMinBlocks)
     forceTasksPacked(const __grid_constant__ FluidParams P, const FluidView V, const CellGridView g,
                      const TaskList T, const ForceOut out, const PackedFluid Q) {
     __shared__ std::uint32_t queue[kNeighborBlock / 32][kQueue][32];
     std::uint32_t(*mine)[32] = queue[threadIdx.x >> 5];
     const PackedSource<Viscous> src{Q, V};
-    forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) { forceBodyQueued<Rows>(P, g, i, out, src, mine, lane); });
+    forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) {
+        forceBodyQueued<Rows, PackedSource<Viscous>, Spec>(P, g, i, out, src, mine, lane);
+    });
 }
 
 __global__ void wetCellsKernel(const CellGridView g, const std::int32_t* kind, std::uint32_t ncell,
@@ -381,12 +388,20 @@ void launchForces(const FluidParams& P, const FluidView& V, const CellGridView& 
         if (g.reach > 1) launchQueued<forceTasksQueued<true>>(P, V, g, T, out, s);
         else launchQueued<forceTasksQueued<false>>(P, V, g, T, out, s);
     } else {
-        // without a viscous material the pass reads no wall velocity (a kernel of its own)
+        // without a viscous material the pass reads no wall velocity (a kernel of its own); on
+        // the finer grids the lean pairs where they apply (the SPHERIC benchmark's kernel)
         const bool rows = g.reach > 1;
-        if (P.viscous && rows) launchPacked<forceTasksPacked<true, true>>(P, V, g, T, out, Q, s);
-        else if (P.viscous) launchPacked<forceTasksPacked<true, false>>(P, V, g, T, out, Q, s);
-        else if (rows) launchPacked<forceTasksPacked<false, true>>(P, V, g, T, out, Q, s);
-        else launchPacked<forceTasksPacked<false, false>>(P, V, g, T, out, Q, s);
+        if (rows && out.lean && leanPairsApply(P)) {
+            launchPacked<forceTasksPacked<false, true, LeanPairs>>(P, V, g, T, out, Q, s);
+        } else if (P.viscous && rows) {
+            launchPacked<forceTasksPacked<true, true>>(P, V, g, T, out, Q, s);
+        } else if (P.viscous) {
+            launchPacked<forceTasksPacked<true, false>>(P, V, g, T, out, Q, s);
+        } else if (rows) {
+            launchPacked<forceTasksPacked<false, true>>(P, V, g, T, out, Q, s);
+        } else {
+            launchPacked<forceTasksPacked<false, false>>(P, V, g, T, out, Q, s);
+        }
     }
     AMALGAM_CUDA_LAUNCHED("forces");
 }

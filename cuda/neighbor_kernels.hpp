@@ -54,6 +54,9 @@ struct ForceOut {
     int dim;
     bool continuity;
     std::uint32_t queue_drain; //!< the queued modes' drain (StepperOptions::queue_drain)
+    //! The packed pass evaluates its pairs with LeanPairs where leanPairsApply holds
+    //! (StepperOptions::lean_pairs).
+    bool lean{false};
 };
 
 //! Interleaved copies of what the packed force pass (LoopMode::CellTasksPacked) reads of a
@@ -73,11 +76,6 @@ struct PackedFluid {
     Real4* vr;      //!< vx, vy, vz, rho
     PackedAux* aux; //!< p / rho^2, m / rho, rho / c^2, kind | material << 16
 };
-
-//! Entries past the capacity that the stepper's position buffers (and every buffer a reorder
-//! may swap in for them) hold: scanQueuedRows reads a group of candidates from one base, past
-//! the last slot where a lane's row has ended (those reads are never hits).
-constexpr std::uint32_t kScanPad = 4;
 
 struct NeighborKernels {
     void (*density)(const FluidParams& P, const FluidView& V, const CellGridView& g, std::uint32_t n, real w0,

@@ -146,9 +146,13 @@ void Simulation::startGpu() {
     // (fluid decks: the Table 2 solid scenes ran 1.07-1.17x slower with it, H100)
     opt.dynamic_tasks = cfg_.gpu.dynamic_tasks && !solids_;
     opt.cell_reach = solids_ ? 1 : cfg_.gpu.cell_reach;
-    // the same pairs in the same order at any drain; 16 measured faster with the packed pass's
-    // row scans (the queued pass of double not measured: the default 8 there)
-    if (opt.cell_reach > 1 && opt.loop == gpu::LoopMode::CellTasksPacked) opt.queue_drain = gpu::kQueueDrainRows;
+    // the same pairs in the same order at any drain; 16 measured faster with the row scans of
+    // the packed pass (single, 1.045x) and of the queued pass (double, 1.03x; SPHERIC 4.93M, H100)
+    if (opt.cell_reach > 1 && (opt.loop == gpu::LoopMode::CellTasksPacked || opt.loop == gpu::LoopMode::CellTasksQueued))
+        opt.queue_drain = gpu::kQueueDrainRows;
+    // the pair body without the kernel-type, viscosity and per-material tests where the deck
+    // allows (Wendland, one sound speed, inviscid): the same bits, 1.03-1.04x (SPHERIC 4.93M, H100)
+    opt.lean_pairs = true;
     opt.fused_gather_max = cfg_.gpu.chunked_reorder ? gpu::kChunkedReorderMax : 0;
     // ranks of a node share its GPUs round-robin (several ranks on one GPU work too)
     const Communicator::NodePlace node = comm_.nodePlace();

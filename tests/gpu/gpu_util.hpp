@@ -59,9 +59,11 @@ inline Variant parseVariant(const std::string& name) {
     // "-dyn": warps take their cell tasks from a counter (default: static round robin)
     if (name.find("-dyn") != std::string::npos) v.opt.dynamic_tasks = true;
     // "-rN": a device grid of reach N (cells of support / N, strip tasks; StepperOptions::cell_reach)
-    const std::size_t rr = name.find("-r");
-    if (rr != std::string::npos && rr + 2 < name.size() && std::isdigit(static_cast<unsigned char>(name[rr + 2])))
-        v.opt.cell_reach = name[rr + 2] - '0';
+    for (std::size_t rr = name.find("-r"); rr != std::string::npos; rr = name.find("-r", rr + 2))
+        if (rr + 2 < name.size() && std::isdigit(static_cast<unsigned char>(name[rr + 2])))
+            v.opt.cell_reach = name[rr + 2] - '0';
+    // "-lean": the packed pass's lean pair policy (StepperOptions::lean_pairs)
+    if (name.find("-lean") != std::string::npos) v.opt.lean_pairs = true;
     // "-qwalls": the wall pass over the queued neighbour loop
     if (name.find("-qwalls") != std::string::npos) v.opt.queued_walls = true;
     // "-qsolid": a solid deck's fused force pass over the queued neighbour loop
@@ -70,7 +72,7 @@ inline Variant parseVariant(const std::string& name) {
     // warps
     const std::size_t sp = name.find("-split");
     if (sp != std::string::npos) v.opt.solid_split = static_cast<std::uint32_t>(std::stoul(name.substr(sp + 6)));
-    // "-drainN": the queued loops' drain (StepperOptions::queue_drain), e.g. -drain32 for the
+    // "-drainN": the queued loops' drain (StepperOptions::queue_drain), e.g. -drain24 for the
     // full drain of the scheme before the partial drains
     const std::size_t d = name.find("-drain");
     if (d != std::string::npos) v.opt.queue_drain = static_cast<std::uint32_t>(std::stoul(name.substr(d + 6)));

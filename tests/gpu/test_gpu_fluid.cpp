@@ -12,6 +12,7 @@
 #include <amalgam/solver/simulation.hpp>
 
 #include <cstring>
+#include <initializer_list>
 #include <iterator>
 #include <limits>
 #include <memory>
@@ -47,6 +48,19 @@ std::unique_ptr<Simulation> makeSim(const Config& cfg) {
 }
 
 bool sameBits(const void* a, const void* b, std::size_t bytes) { return std::memcmp(a, b, bytes) == 0; }
+
+// Two runs of the same particles left the same owned state, bit for bit: ids, x, v, rho, p, and
+// the fields `more` names (e.g. &Particles::ax).
+void checkSameBits(const Particles& a, const Particles& b, std::initializer_list<std::vector<real> Particles::*> more) {
+    REQUIRE(a.n_owned == b.n_owned);
+    CHECK(a.id == b.id);
+    const std::size_t bytes = a.n_owned * sizeof(real);
+    for (auto f : {&Particles::x, &Particles::vx, &Particles::rho, &Particles::p}) {
+        INFO("field " << (f == &Particles::x ? "x" : f == &Particles::vx ? "vx" : f == &Particles::rho ? "rho" : "p"));
+        CHECK(sameBits((a.*f).data(), (b.*f).data(), bytes));
+    }
+    for (auto f : more) CHECK(sameBits((a.*f).data(), (b.*f).data(), bytes));
+}
 
 // Compare everything `steps` whole steps produce (stepTol; x in units of dx; in single precision
 // beyond one step only x, v and rho are asserted, the rest reported: see stateOnly).
@@ -231,16 +245,42 @@ TEST_CASE("Tasks of one kind's slots and tasks taken dynamically give the sums o
                                                    "kind tasks taken dynamically (on the finer grid: drain 16)",
                                                    "kind tasks taken dynamically, storage grown once"};
                 INFO(cfg.domain.dim << "d, reach " << reach << ", " << modeName(mode) << ": kind tasks vs " << what[k]);
-                const std::size_t bytes = r[0].n_owned * sizeof(real);
-                REQUIRE(r[0].n_owned == r[k].n_owned);
-                CHECK(r[0].id == r[k].id);
-                CHECK(sameBits(r[0].x.data(), r[k].x.data(), bytes));
-                CHECK(sameBits(r[0].vx.data(), r[k].vx.data(), bytes));
-                CHECK(sameBits(r[0].rho.data(), r[k].rho.data(), bytes));
-                CHECK(sameBits(r[0].p.data(), r[k].p.data(), bytes));
-                CHECK(sameBits(r[0].ax.data(), r[k].ax.data(), bytes));
+                checkSameBits(r[0], r[k], {&Particles::ax});
             }
         }
+    }
+}
+
+TEST_CASE("The lean pairs give the packed force pass's default sums, bitwise", "[fluid][gpu]") {
+    // StepperOptions::lean_pairs: LeanPairs where leanPairsApply holds (the 3D deck: Wendland,
+    // one material), in the packed pass on the finer grids (the queued pass ignores the option:
+    // a check that it does); the cubic spline and the viscous 2D deck do not qualify and must
+    // keep the default's bits too
+    const std::vector<std::pair<const char*, Config>> decks = {
+        {"3d spheric", deck3d()},
+        {"3d spheric, cubic spline", deck3d({"sph.kernel=cubic_spline"})},
+        {"2d summation+viscous", deck2d({"sph.density=summation", "materials.water.viscosity=0.05"})}};
+    for (const auto& [name, cfg] : decks) {
+        auto sim = makeSim(cfg);
+        if (std::string(name) == "3d spheric") CHECK(leanPairsApply(sim->fluidParams()));
+        else CHECK_FALSE(leanPairsApply(sim->fluidParams()));
+        for (LoopMode mode : {LoopMode::CellTasksPacked, LoopMode::CellTasksQueued})
+            for (int reach : {2, 3}) {
+                Particles r[2];
+                for (int k = 0; k < 2; ++k) {
+                    StepperOptions opt;
+                    opt.loop = mode;
+                    opt.cell_reach = reach;
+                    opt.kind_tasks = opt.dynamic_tasks = true;
+                    opt.queue_drain = gpu::kQueueDrainRows;
+                    opt.lean_pairs = k == 1;
+                    auto g = startedStepper(cfg, sim->fluidParams(), sim->particles(), opt);
+                    stepDevice(*g, cfg, sim->fluidParams(), 10);
+                    g->download(r[k]);
+                }
+                INFO(name << ", reach " << reach << ", " << modeName(mode) << ": default vs lean pairs");
+                checkSameBits(r[0], r[1], {&Particles::ax, &Particles::ay, &Particles::drho});
+            }
     }
 }
 
@@ -274,15 +314,9 @@ TEST_CASE("The queued wall pass gives the plain wall pass's sums, bitwise", "[fl
                 }
                 INFO(cfg.domain.dim << "d, reach " << su.reach << (su.kinds ? ", kind tasks" : ", all-slot tasks")
                                     << ", drain " << su.drain << ", " << modeName(mode) << ": queued walls");
-                const std::size_t bytes = r[0].n_owned * sizeof(real);
-                REQUIRE(r[0].n_owned == r[1].n_owned);
-                CHECK(r[0].id == r[1].id);
-                CHECK(sameBits(r[0].x.data(), r[1].x.data(), bytes));
-                CHECK(sameBits(r[0].vx.data(), r[1].vx.data(), bytes));
-                CHECK(sameBits(r[0].rho.data(), r[1].rho.data(), bytes));
-                CHECK(sameBits(r[0].p.data(), r[1].p.data(), bytes));
-                CHECK(sameBits(r[0].m.data(), r[1].m.data(), bytes));
+                checkSameBits(r[0], r[1], {&Particles::m});
                 // the walls' no-slip velocity (written on viscous decks)
+                const std::size_t bytes = r[0].n_owned * sizeof(real);
                 if (r[0].wvx.size() >= r[0].n_owned && r[1].wvx.size() >= r[0].n_owned) {
                     CHECK(sameBits(r[0].wvx.data(), r[1].wvx.data(), bytes));
                     CHECK(sameBits(r[0].wvy.data(), r[1].wvy.data(), bytes));

@@ -495,7 +495,8 @@ TEST_CASE("Solid fields take device memory only on a solid deck", "[solid][gpu]"
         CudaFluidStepper pa(with, a.fluidParams(), packed), pb(without, b.fluidParams(), packed);
         pa.upload(a.particles());
         pb.upload(b.particles());
-        const std::size_t copies = n * 3 * 4 * sizeof(real);
+        // with kScanPad slots past the last one, as the positions (a row scan reads past a row's end)
+        const std::size_t copies = (n + gpu::kScanPad) * 3 * 4 * sizeof(real);
         std::printf("GPUCMP %-44s packed copies: fluid-only +%zu B, with solids +%zu B\n", "2d pool, block solid or fluid",
                     pb.deviceBytes() - gb.deviceBytes(), pa.deviceBytes() - ga.deviceBytes());
         CHECK(pb.deviceBytes() == gb.deviceBytes() + copies);

@@ -98,15 +98,46 @@ AMALGAM_HD_INLINE FluidPoint fluidPoint(const FluidParams& P, const FluidView& V
     return a;
 }
 
+//! What fluidPairOf reads of the scene through a policy, so a kernel written for one kind of
+//! scene can fix it at compile time. RuntimePairs reads all of it from FluidParams (the CPU
+//! loop and every kernel by default).
+struct RuntimePairs {
+    static AMALGAM_HD_INLINE real gradWOverR(const FluidParams& P, real r) { return P.kernel.gradWOverR(r); }
+    static AMALGAM_HD_INLINE real c0(const FluidParams& P, int material) { return P.eos[material].c0; }
+    static AMALGAM_HD_INLINE bool viscous(const FluidParams& P) { return P.viscous; }
+};
+
+//! The policy of the commonest fluid scene (the SPHERIC benchmark's): the Wendland kernel, one
+//! sound speed for every material, no laminar viscosity. Where leanPairsApply(P) holds,
+//! fluidPairOf<LeanPairs> computes what fluidPairOf<RuntimePairs> does with the same
+//! operations, without the kernel's type test, the viscosity test and the sound speeds indexed
+//! by material in the pair body: the same bits on the CPU (tested), and on the GPU where nvcc
+//! contracts the two bodies into the same FMAs (tested for the packed force pass, which uses
+//! it; the queued pass's two bodies were contracted differently).
+struct LeanPairs {
+    static AMALGAM_HD_INLINE real gradWOverR(const FluidParams& P, real r) { return P.kernel.wendlandGradWOverR(r); }
+    static AMALGAM_HD_INLINE real c0(const FluidParams& P, int) { return P.eos[0].c0; }
+    static AMALGAM_HD_INLINE bool viscous(const FluidParams&) { return false; }
+};
+
+//! True where LeanPairs gives RuntimePairs' values for every pair of a scene with parameters P.
+inline bool leanPairsApply(const FluidParams& P) {
+    if (P.kernel.type != KernelType::WendlandC2 || P.viscous) return false;
+    for (int m = 1; m < P.n_materials; ++m)
+        if (P.eos[m].c0 != P.eos[0].c0) return false;
+    return true;
+}
+
 //! Contribution of neighbour J to fluid particle I's acceleration and density rate
 //! (x_ij = x_i - x_j, r2 = |x_ij|^2 < support^2). One square root and one division per pair:
 //! the particles' own quotients come with the points, grad W / r needs no division for the
 //! Wendland kernel, and one reciprocal of (r^2 + eta^2)(rho_i + rho_j) serves the artificial
 //! viscosity, the laminar viscosity and the density diffusion.
+template <class Spec = RuntimePairs>
 AMALGAM_HD_INLINE void fluidPairOf(const FluidParams& P, const FluidPoint& I, const FluidPoint& J, const Vec3& xij,
                                    real r2, FluidAccum& acc) {
     const real r = std::sqrt(r2);
-    const Vec3 gw = xij * P.kernel.gradWOverR(r);
+    const Vec3 gw = xij * Spec::gradWOverR(P, r);
     const real mj = J.m;
     const real rhoi = I.rho, rhoj = J.rho;
     const int mi = I.material, mjm = J.material;
@@ -125,14 +156,14 @@ AMALGAM_HD_INLINE void fluidPairOf(const FluidParams& P, const FluidPoint& I, co
     const real vr = dot(vij, xij);
     if (vr < 0 && (P.av_alpha > 0 || P.av_beta > 0)) {
         const real omega = P.kernel.h * vr * inv_d;
-        const real cbar = real(0.5) * (P.eos[mi].c0 + P.eos[mjm].c0);
+        const real cbar = real(0.5) * (Spec::c0(P, mi) + Spec::c0(P, mjm));
         // / rhobar = 2 / (rho_i + rho_j)
         coef += (-P.av_alpha * cbar * omega + P.av_beta * omega * omega) * (2 * d * inv_drs);
     }
     acc.a -= (mj * coef) * gw;
 
     // laminar viscosity (Morris et al. 1997); walls use the extrapolated no-slip velocity
-    if (P.viscous) {
+    if (Spec::viscous(P)) {
         const real mu_i = P.mu[mi], mu_j = P.mu[mjm];
         if (mu_i + mu_j > 0) {
             const Vec3 vj = J.kind == kBoundary ? J.wv : J.v;
@@ -155,7 +186,7 @@ AMALGAM_HD_INLINE void fluidPairOf(const FluidParams& P, const FluidPoint& I, co
         const real drho_h = -dot(xij, P.g) * (real(0.5) * (I.hgrad + J.hgrad));
         const real psi = 2 * ((rhoj - rhoi) - drho_h);
         // Laplacian-type sum: sum_j V_j psi (x_ji . gradW) / r^2, with x_ji = -x_ij
-        acc.drho += P.delta * P.kernel.h * P.eos[mi].c0 * J.vol * psi * (-dot(xij, gw)) * inv_d;
+        acc.drho += P.delta * P.kernel.h * Spec::c0(P, mi) * J.vol * psi * (-dot(xij, gw)) * inv_d;
     }
 }
 

@@ -117,10 +117,28 @@ enum class LoopMode : int {
 //! Bounds and default of StepperOptions::queue_drain. A warp-efficiency model of the queued
 //! force pass on the SPHERIC particles (scripts/gpu/warp_model.py) gives 56 % of the lanes busy
 //! in the pair body with 8, against 40 % when every queue is drained.
-constexpr std::uint32_t kQueueDrainMin = 4, kQueueDrainMax = 32, kQueueDrainDefault = 8;
-//! The drain the app gives the packed force pass on a grid of reach > 1 (its row scans): 16
-//! measured 1.035x faster than 8 there (SPHERIC 4.93M, single, H100; 4 was 1.08x slower).
-constexpr std::uint32_t kQueueDrainRows = 16;
+//! kQueueDrainMax is also each lane's queue length (loop_mappings.cuh). The queues are the
+//! queued passes' shared memory, which the multiprocessor takes from its L1 cache, and the
+//! packed force pass is bound by its L1: 24 entries let 9 blocks fit the 132 KB carveout (32
+//! needed 164 KB), 1.04x faster at 4.93M (SPHERIC single, H100 and H200; 16 with its full
+//! drain and 8 were slower; session 19). A build may define AMALGAM_QUEUE_LEN (C++ and CUDA
+//! flags alike) for studies (scripts/gpu-pack AMALGAM_PACK_QUEUE).
+#ifdef AMALGAM_QUEUE_LEN
+constexpr std::uint32_t kQueueDrainMax = AMALGAM_QUEUE_LEN;
+#else
+constexpr std::uint32_t kQueueDrainMax = 24;
+#endif
+constexpr std::uint32_t kQueueDrainMin = 4, kQueueDrainDefault = 8;
+static_assert(kQueueDrainMax >= 8 && kQueueDrainMax % 4 == 0, "a queue holds the default drain and whole scan groups");
+//! The drain the app gives the packed and queued force passes on a grid of reach > 1 (their
+//! row scans): 16 measured 1.045x (packed, single) and 1.03x (queued, double) faster than 8
+//! there (SPHERIC 4.93M, H100; 4 was 1.08x slower, 32 within 1 %).
+constexpr std::uint32_t kQueueDrainRows = kQueueDrainMax < 16 ? kQueueDrainMax : 16;
+//! Entries past the capacity that the stepper's position buffers (and every buffer a reorder
+//! may swap in for them, and the packed force pass's copies) hold: scanQueuedRows reads a
+//! group of candidates from one base, past the last slot where a lane's row has ended (those
+//! reads are never hits).
+constexpr std::uint32_t kScanPad = 4;
 //! StepperOptions::solid_split: 1 (off), 2, 4 or this.
 constexpr std::uint32_t kSolidSplitMax = 8;
 
@@ -189,8 +207,16 @@ struct StepperOptions {
     //! The cell-task modes: the wall pass queues each wall's neighbours and evaluates them with
     //! most lanes busy (the force pass's queued loop, with queue_drain), instead of the pair
     //! body under the cut-off test. The same pairs in the same order: the same bits (tested).
-    //! false here and in the app (not yet measured; bench suffix -qwalls).
+    //! false here and in the app (bench suffix -qwalls): 0.88 against 0.80 ms at reach 2, 2.09
+    //! against 2.03 at reach 3 (SPHERIC 4.93M, single, H100, session 19).
     bool queued_walls{false};
+    //! The packed force pass on a grid of reach > 1 evaluates its pairs with the LeanPairs
+    //! policy where leanPairsApply holds (Wendland kernel, one sound speed, no viscosity): no
+    //! kernel-type, viscosity or per-material tests in the pair body, the same bits (tested).
+    //! The queued pass of double does not take it: there nvcc contracted the two bodies into
+    //! FMAs differently (1.05x faster, but not bitwise; H100, session 19). false here (the
+    //! tests' reference); the app turns it on (bench suffix -lean).
+    bool lean_pairs{false};
     //! Record cudaEvents around every stage (StageTimes). Off in graph mode.
     bool time_stages{false};
     //! Margin of the cell grid beyond the domain [m] (Simulation's: 2 support + skin with

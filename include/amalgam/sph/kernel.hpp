@@ -61,13 +61,21 @@ struct Kernel {
     //! kernel's dW/dr carries a factor q, so its quotient needs no division (r > 0; the value at
     //! r -> 0 is the limit).
     AMALGAM_HD_INLINE real gradWOverR(real r) const {
-        const real q = r * inv_h;
-        if (q >= 2) return 0;
         if (type == KernelType::CubicSpline) {
+            const real q = r * inv_h;
+            if (q >= 2) return 0;
             if (q < 1) return sigma * inv_h * inv_h * (-3 + real(2.25) * q);
             const real t = 2 - q;
             return -sigma * inv_h * real(0.75) * t * t / r;
         }
+        return wendlandGradWOverR(r);
+    }
+
+    //! gradWOverR of the Wendland kernel, whatever `type` says (for code that knows the kernel
+    //! at compile time: the same operations, so the same value as gradWOverR there).
+    AMALGAM_HD_INLINE real wendlandGradWOverR(real r) const {
+        const real q = r * inv_h;
+        if (q >= 2) return 0;
         const real t = 1 - real(0.5) * q;
         return -5 * sigma * inv_h * inv_h * t * t * t;
     }
