@@ -309,11 +309,13 @@ __global__ void checkKernel(const __grid_constant__ FluidParams P, std::uint32_t
     unsigned int bad_nan = 0xffffffffu, bad_dom = 0xffffffffu, bad_rho = 0xffffffffu;
     double v2 = 0, a2 = 0;
     if (i < n && (!C.home || C.home[i] < C.n_owned)) {
-        const bool finite = finiteReal(C.x[i]) && finiteReal(C.y[i]) && finiteReal(C.z[i]) && finiteReal(C.vx[i]) &&
-                            finiteReal(C.vy[i]) && finiteReal(C.vz[i]) && finiteReal(C.rho[i]) &&
-                            finiteReal(C.ax[i]) && finiteReal(C.ay[i]) && finiteReal(C.az[i]) && finiteReal(C.p[i]) &&
-                            (!C.s[0] || (finiteReal(C.s[0][i]) && finiteReal(C.s[1][i]) && finiteReal(C.s[2][i]) &&
-                                         finiteReal(C.s[3][i]) && finiteReal(C.s[4][i]) && finiteReal(C.s[5][i])));
+        // & rather than &&: every load is issued at once instead of one after each test (the
+        // same value; the kernel is a stream over the fields)
+        const bool finite = finiteReal(C.x[i]) & finiteReal(C.y[i]) & finiteReal(C.z[i]) & finiteReal(C.vx[i]) &
+                            finiteReal(C.vy[i]) & finiteReal(C.vz[i]) & finiteReal(C.rho[i]) & finiteReal(C.ax[i]) &
+                            finiteReal(C.ay[i]) & finiteReal(C.az[i]) & finiteReal(C.p[i]) &
+                            (!C.s[0] || (finiteReal(C.s[0][i]) & finiteReal(C.s[1][i]) & finiteReal(C.s[2][i]) &
+                                         finiteReal(C.s[3][i]) & finiteReal(C.s[4][i]) & finiteReal(C.s[5][i])));
         const std::int32_t k = C.kind[i];
         if (!finite) {
             bad_nan = i;
