@@ -70,17 +70,17 @@ __device__ __forceinline__ void drainOldest(std::uint32_t* mine, std::uint32_t& 
 //! forEachNeighborAt for the lanes of a converged group (a cell task; direct views only: the
 //! neighbour index is the sorted entry): every lane tests every candidate of its cell rows
 //! (the whole rows of the block, untrimmed: a superset of forEachNeighborAt's trimmed
-//! candidates, with its order, cut-off and self test, so the same pairs) and queues the hits, up to kQueue, in
-//! shared memory (`mine`: the lane's column of a [kQueue][32] array). When a lane's queue
+//! candidates, with its order, cut-off and self test, so the same pairs) and queues the hits, up to Q (kQueue
+//! unless the pass says), in shared memory (`mine`: the lane's column of a [Q][32] array). When a lane's queue
 //! might not hold the next group's hits, every lane evaluates up to `drain`
-//! (kQueueDrainMin..kQueue, StepperOptions::queue_drain) of its queued pairs, oldest first,
+//! (kQueueDrainMin..kQueueDrainMax, StepperOptions::queue_drain) of its queued pairs, oldest first,
 //! and keeps the rest for later; the rest at the end. `evalOldest(take)` evaluates the lane's
 //! oldest `take` queued pairs, mine[0], mine[32], ..., mine[32 (take - 1)], in that order
 //! (forEachNeighborQueued's SequentialDrain, for the force and wall passes: one after the
 //! other). So the pairs are those of forEachNeighborAt, in its order, while the expensive
 //! pair body runs with most lanes busy instead of the 15 % that pass the cut-off per
 //! candidate. `pos(k)` is candidate k's position (k of either index type: signed while scanning).
-template <class Pos, class EvalOldest>
+template <int Q = kQueue, class Pos, class EvalOldest>
 __device__ __forceinline__ void scanQueued(const CellGridView& g, const Pos& pos, const Vec3& xi, std::uint32_t self,
                                            real support2, std::uint32_t* mine, std::uint32_t drain_limit,
                                            const EvalOldest& evalOldest) {
@@ -95,18 +95,18 @@ __device__ __forceinline__ void scanQueued(const CellGridView& g, const Pos& pos
     auto test = [&](std::int32_t k) {
         const Vec3 xk = pos(k);
         const Vec3 xij{xi.x - xk.x, xi.y - xk.y, xi.z - xk.z};
-        // written unconditionally, kept only by a hit: at most kQueue - 1 entries are queued
+        // written unconditionally, kept only by a hit: at most Q - 1 entries are queued
         // here (see the votes below), so the slot is in the queue
         mine[32 * queued] = static_cast<std::uint32_t>(k);
         queued += norm2(xij) < support2 && static_cast<std::uint32_t>(k) != self ? 1u : 0u;
     };
-    auto full = [&]() { return queued > static_cast<std::uint32_t>(kQueue - kScanUnroll); }; // a vote drains past it
+    auto full = [&]() { return queued > static_cast<std::uint32_t>(Q - kScanUnroll); }; // a vote drains past it
     const CellBlock b = neighborCells(g, xi.x, xi.y, xi.z);
     for (int kz = b.z0; kz <= b.z1; ++kz)
         for (int ky = b.y0; ky <= b.y1; ++ky) {
             const std::int32_t begin = static_cast<std::int32_t>(g.cell_start[g.cellIndex(b.x0, ky, kz)]);
             const std::int32_t end = static_cast<std::int32_t>(g.cell_end[g.cellIndex(b.x1, ky, kz)]);
-            // kScanUnroll candidates between two votes; after every vote at most kQueue -
+            // kScanUnroll candidates between two votes; after every vote at most Q -
             // kScanUnroll entries are queued, so the queue has room for the next group's hits
             std::int32_t k = begin;
             for (; k + kScanUnroll <= end; k += kScanUnroll) {
@@ -119,7 +119,7 @@ __device__ __forceinline__ void scanQueued(const CellGridView& g, const Pos& pos
                 if (__any_sync(__activemask(), full())) drain(drain_limit);
             }
         }
-    drain(kQueue);
+    drain(Q);
 }
 
 static_assert(kScanPad >= static_cast<std::uint32_t>(kScanUnroll), "a row scan group reads past the last slot");
@@ -146,7 +146,7 @@ __device__ __forceinline__ std::int32_t groupMax(unsigned int group, std::int32_
 //! the group's longest row; a lane past its own row's end tests its own slot and the ones
 //! after it (the arrays hold kScanPad entries past the last slot), never as hits. The pairs,
 //! their order and the drains are those of scanQueued over the same grid.
-template <class Pos, class EvalOldest>
+template <int Q = kQueue, class Pos, class EvalOldest>
 __device__ __forceinline__ void scanQueuedRows(const CellGridView& g, const Pos& pos, const Vec3& xi,
                                                std::uint32_t self, real support2, std::uint32_t* mine,
                                                std::uint32_t drain_limit, const EvalOldest& evalOldest) {
@@ -161,7 +161,7 @@ __device__ __forceinline__ void scanQueuedRows(const CellGridView& g, const Pos&
         mine[32 * queued] = static_cast<std::uint32_t>(k);
         queued += norm2(xij) < support2 && k != me && left > 0 ? 1u : 0u;
     };
-    auto full = [&]() { return queued > static_cast<std::uint32_t>(kQueue - kScanUnroll); };
+    auto full = [&]() { return queued > static_cast<std::uint32_t>(Q - kScanUnroll); };
     int cx, cy, cz;
     g.cellCoords(xi.x, xi.y, xi.z, cx, cy, cz);
     const CellBlock b = neighborCellsOf(g, cx, cy, cz);
@@ -187,7 +187,7 @@ __device__ __forceinline__ void scanQueuedRows(const CellGridView& g, const Pos&
                 if (__any_sync(group, full())) drain(drain_limit);
             }
         }
-    drain(kQueue);
+    drain(Q);
 }
 
 //! scanQueued's drain that evaluates the pairs one after the other: f(j, x_ij, r^2) with
@@ -208,15 +208,16 @@ struct SequentialDrain {
     }
 };
 
-//! scanQueued (Rows: scanQueuedRows) with the pairs evaluated one after the other (SequentialDrain).
-template <bool Rows = false, class Pos, class F>
+//! scanQueued (Rows: scanQueuedRows) with the pairs evaluated one after the other (SequentialDrain),
+//! over queues of Q entries a lane.
+template <bool Rows = false, int Q = kQueue, class Pos, class F>
 __device__ __forceinline__ void forEachNeighborQueued(const CellGridView& g, const Pos& pos, const Vec3& xi,
                                                       std::uint32_t self, real support2, std::uint32_t* mine,
                                                       std::uint32_t drain_limit, F&& f) {
     if constexpr (Rows)
-        scanQueuedRows(g, pos, xi, self, support2, mine, drain_limit, SequentialDrain<Pos, F>{pos, xi, mine, f});
+        scanQueuedRows<Q>(g, pos, xi, self, support2, mine, drain_limit, SequentialDrain<Pos, F>{pos, xi, mine, f});
     else
-        scanQueued(g, pos, xi, self, support2, mine, drain_limit, SequentialDrain<Pos, F>{pos, xi, mine, f});
+        scanQueued<Q>(g, pos, xi, self, support2, mine, drain_limit, SequentialDrain<Pos, F>{pos, xi, mine, f});
 }
 
 //! The positions of a SoA view as a candidate-position functor.
@@ -228,7 +229,9 @@ struct SoaPositions {
 };
 
 //! A neighbour loop for the HD stage bodies that take one (solidForceBodyWith): the queued
-//! loop over the lane's queue. Callable from host-device code; it runs on the device only.
+//! loop over the lane's queue of Q entries. Callable from host-device code; it runs on the
+//! device only.
+template <int Q = kQueue>
 struct QueuedNeighbors {
     CellGridView g;
     SoaPositions pos;
@@ -238,7 +241,7 @@ struct QueuedNeighbors {
     template <class F>
     AMALGAM_HD_INLINE void operator()(std::uint32_t self, const Vec3& xi, F&& f) const {
 #ifdef __CUDA_ARCH__
-        forEachNeighborQueued(g, pos, xi, self, support2, mine, drain, f);
+        forEachNeighborQueued<false, Q>(g, pos, xi, self, support2, mine, drain, f);
 #else
         (void)self, (void)xi, (void)f; // never instantiated for the host side of a call
 #endif

@@ -30,6 +30,12 @@ namespace amalgam::gpu::detail {
 namespace {
 
 constexpr int kSolidBlock = 128;
+//! Entries of a lane's queue in the queued solid force pass. The fluid passes take 24
+//! (kQueue: their L1 gains), the solid pass keeps 32: with 24 the Table 2 scenes ran 2.5 %
+//! slower at 10x their particles (H100, session 19). Any length gives the same pairs in the
+//! same order.
+constexpr int kSolidQueue = 32;
+static_assert(kSolidQueue >= static_cast<int>(kQueueDrainMax), "the solid queue holds every allowed drain");
 
 // dt of the step: from the device (graph replay) or the argument
 __device__ __forceinline__ double stepDt(const double* dt_dev, double dt) { return dt_dev ? *dt_dev : dt; }
@@ -91,11 +97,11 @@ __global__ void __launch_bounds__(kSolidBlock)
     solidForceTasksQueued(const __grid_constant__ SolidStageParams P, const __grid_constant__ FluidParams F,
                           const SolidStageView A, const CellGridView g, const TaskList T, bool continuity,
                           const double* dt_dev, double dt, std::uint32_t drain) {
-    __shared__ std::uint32_t queue[kSolidBlock / 32][kQueue][32];
+    __shared__ std::uint32_t queue[kSolidBlock / 32][kSolidQueue][32];
     std::uint32_t(*mine)[32] = queue[threadIdx.x >> 5];
     const real d = static_cast<real>(stepDt(dt_dev, dt));
     forEachTask(T, [&](std::uint32_t i, std::uint32_t lane) {
-        const QueuedNeighbors loop{g, SoaPositions{A.V.x, A.V.y, A.V.z}, F.support2, &mine[0][lane], drain};
+        const QueuedNeighbors<kSolidQueue> loop{g, SoaPositions{A.V.x, A.V.y, A.V.z}, F.support2, &mine[0][lane], drain};
         solidForceBodyWith(P, F, A, loop, continuity, d, i);
     });
 }
