@@ -117,7 +117,8 @@ enum class LoopMode : int {
 //! Bounds and default of StepperOptions::queue_drain. A warp-efficiency model of the queued
 //! force pass on the SPHERIC particles (scripts/gpu/warp_model.py) gives 56 % of the lanes busy
 //! in the pair body with 8, against 40 % when every queue is drained.
-//! kQueueDrainMax is also each lane's queue length (loop_mappings.cuh). The queues are the
+//! kQueueDrainMax is also each lane's queue length in the fluid passes (loop_mappings.cuh
+//! kQueue; the solid force pass keeps 32, solid_kernels.cuh kSolidQueue). The queues are the
 //! queued passes' shared memory, which the multiprocessor takes from its L1 cache, and the
 //! packed force pass is bound by its L1: 24 entries let 9 blocks fit the 132 KB carveout (32
 //! needed 164 KB), 1.04x faster at 4.93M (SPHERIC single, H100 and H200; 16 with its full
