@@ -865,6 +865,7 @@ struct CudaFluidStepper::Impl {
     }
     //! The packed copies exist only where the fluid force pass reads them.
     bool usesPacked() const { return opt.loop == LoopMode::CellTasksPacked && !solids; }
+    bool usesLeanPairs() const { return opt.lean_pairs && usesPacked() && opt.cell_reach > 1 && leanPairsApply(fp); }
     //! The solid neighbour passes run per particle or over cell tasks (not queued).
     LoopMode solidLoop() const { return opt.loop == LoopMode::PerParticle ? LoopMode::PerParticle : LoopMode::CellTasks; }
     TaskList taskList() const { return TaskList{tasks, strips() ? strip_counts : task_offset + ncell}; }
@@ -1216,7 +1217,7 @@ struct CudaFluidStepper::Impl {
         }
         Scope t(*this, kForces);
         const ForceOut out{rf[fAX],   rf[fAY],          rf[fAZ],        rf[fDRHO], cfg.domain.dim,
-                           continuity, opt.queue_drain, opt.lean_pairs};
+                           continuity, opt.queue_drain, usesLeanPairs()};
         if (usesPacked()) nk.pack(fp, view(), n32(), packed, stream);
         if (usesKindTasks() && n > 0) {
             // the fluid tasks leave the other slots alone: they get the zeros of forceZero
@@ -1743,6 +1744,7 @@ StepReport CudaFluidStepper::step(double dt) {
 }
 
 void CudaFluidStepper::synchronize() const { impl_->sync(); }
+bool CudaFluidStepper::leanPairs() const { return impl_->usesLeanPairs(); }
 
 const StageTimes& CudaFluidStepper::stageTimes() const { return impl_->times; }
 void CudaFluidStepper::resetStageTimes() { impl_->times = StageTimes{}; }

@@ -50,8 +50,9 @@ constexpr int packedBlocks(int n) {
     return 1;
 #endif
 }
-//! The packed pass: 9 keeps it at 56 registers (56 % occupancy; the shared queues allow 13
-//! blocks). The compile definition AMALGAM_PACKED_MIN_BLOCKS overrides it, for occupancy
+//! The packed pass: 9 keeps it at 56 registers (56 % occupancy; its shared queues of 24 entries
+//! allow 17 blocks, the threads 16). 8 (64 registers) measured no faster with them (H100,
+//! session 19). The compile definition AMALGAM_PACKED_MIN_BLOCKS overrides it, for occupancy
 //! studies.
 #ifdef AMALGAM_PACKED_MIN_BLOCKS
 constexpr int kPackedMinBlocks = AMALGAM_PACKED_MIN_BLOCKS;
@@ -391,7 +392,7 @@ void launchForces(const FluidParams& P, const FluidView& V, const CellGridView& 
         // without a viscous material the pass reads no wall velocity (a kernel of its own); on
         // the finer grids the lean pairs where they apply (the SPHERIC benchmark's kernel)
         const bool rows = g.reach > 1;
-        if (rows && out.lean && leanPairsApply(P)) {
+        if (rows && out.lean && leanPairsApply(P)) { // the stepper asks only where it holds
             launchPacked<forceTasksPacked<false, true, LeanPairs>>(P, V, g, T, out, Q, s);
         } else if (P.viscous && rows) {
             launchPacked<forceTasksPacked<true, true>>(P, V, g, T, out, Q, s);

@@ -54,8 +54,8 @@ struct ForceOut {
     int dim;
     bool continuity;
     std::uint32_t queue_drain; //!< the queued modes' drain (StepperOptions::queue_drain)
-    //! The packed pass evaluates its pairs with LeanPairs where leanPairsApply holds
-    //! (StepperOptions::lean_pairs).
+    //! The packed pass on a finer grid evaluates its pairs with LeanPairs (the stepper sets it
+    //! where StepperOptions::lean_pairs asks and leanPairsApply holds).
     bool lean{false};
 };
 

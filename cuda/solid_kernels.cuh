@@ -31,7 +31,7 @@ namespace {
 
 constexpr int kSolidBlock = 128;
 //! Entries of a lane's queue in the queued solid force pass. The fluid passes take 24
-//! (kQueue: their L1 gains), the solid pass keeps 32: with 24 the Table 2 scenes ran 2.5 %
+//! (kQueue: their L1 gains), the solid pass keeps 32: with 24 the Table 2 scenes ran 3.5 %
 //! slower at 10x their particles (H100, session 19). Any length gives the same pairs in the
 //! same order.
 constexpr int kSolidQueue = 32;

@@ -63,6 +63,7 @@ void CudaFluidStepper::setTimeStages(bool) {}
 DeviceCeilings measureDeviceCeilings() { return {}; }
 std::size_t CudaFluidStepper::deviceBytes() const { return 0; }
 NeighborStats CudaFluidStepper::neighborStats() { return {}; }
+bool CudaFluidStepper::leanPairs() const { return false; }
 const StepperOptions& CudaFluidStepper::options() const {
     static StepperOptions o;
     return o;

@@ -19,7 +19,8 @@
 // the device grid of reach N (cells of support / N, strip tasks; StepperOptions::cell_reach;
 // default 1), "-drainN" for the queued loops' drain (StepperOptions::queue_drain; default 8),
 // "-qwalls" for the queued wall pass (StepperOptions::queued_walls; default the plain one),
-// "-lean" for the packed and queued passes' lean pair policy (StepperOptions::lean_pairs).
+// "-lean" for the packed pass's lean pair policy (StepperOptions::lean_pairs; the queued pass
+// ignores it).
 #include "gpu_util.hpp"
 #include "spheric_deck.hpp"
 
@@ -132,10 +133,10 @@ int main(int argc, char** argv) {
     const amalgam::MpiSession mpi(argc, argv);
     std::vector<double> dxs = {0.0105, 0.0058};
     // the app's defaults first (single: packed + kind tasks + dynamic tasks on the grid of reach
-    // 2 with the drain of 16 and the lean pairs; double: the same with the queued pass), the same
-    // with fast math, without the lean pairs, on cells of the support (reach 1), then the
-    // StepperOptions reference modes
-    std::vector<std::string> variants = {"packed-kindtasks-dyn-r2-drain16-lean", "queued-kindtasks-dyn-r2-drain16-lean",
+    // 2 with the drain of 16 and the lean pairs; double: the queued pass there, which ignores
+    // lean), the same with fast math, without the lean pairs, on cells of the support (reach
+    // 1), then the StepperOptions reference modes
+    std::vector<std::string> variants = {"packed-kindtasks-dyn-r2-drain16-lean", "queued-kindtasks-dyn-r2-drain16",
                                          "packed-fast-kindtasks-dyn-r2-drain16-lean",
                                          "packed-kindtasks-dyn-r2-drain16", "packed-kindtasks-dyn", "packed",
                                          "queued"};

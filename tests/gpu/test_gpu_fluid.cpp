@@ -275,6 +275,9 @@ TEST_CASE("The lean pairs give the packed force pass's default sums, bitwise", "
                     opt.queue_drain = gpu::kQueueDrainRows;
                     opt.lean_pairs = k == 1;
                     auto g = startedStepper(cfg, sim->fluidParams(), sim->particles(), opt);
+                    // the lean body runs exactly where it applies: the packed pass on the 3D deck
+                    const bool expect = k == 1 && mode == LoopMode::CellTasksPacked && std::string(name) == "3d spheric";
+                    CHECK(g->leanPairs() == expect);
                     stepDevice(*g, cfg, sim->fluidParams(), 10);
                     g->download(r[k]);
                 }

@@ -133,7 +133,8 @@ constexpr std::uint32_t kQueueDrainMin = 4, kQueueDrainDefault = 8;
 static_assert(kQueueDrainMax >= 8 && kQueueDrainMax % 4 == 0, "a queue holds the default drain and whole scan groups");
 //! The drain the app gives the packed and queued force passes on a grid of reach > 1 (their
 //! row scans): 16 measured 1.045x (packed, single) and 1.03x (queued, double) faster than 8
-//! there (SPHERIC 4.93M, H100; 4 was 1.08x slower, 32 within 1 %).
+//! there (SPHERIC 4.93M, H100; 4 was 1.08x slower; a full drain, 32 of 32 entries, within 1 %;
+//! 24 of 24, 1.6 % slower).
 constexpr std::uint32_t kQueueDrainRows = kQueueDrainMax < 16 ? kQueueDrainMax : 16;
 //! Entries past the capacity that the stepper's position buffers (and every buffer a reorder
 //! may swap in for them, and the packed force pass's copies) hold: scanQueuedRows reads a
@@ -192,8 +193,9 @@ struct StepperOptions {
     std::uint32_t solid_split{1};
     //! The queued loops (the fluid force pass's queued and packed modes, queued_solid): when a
     //! lane's queue of neighbours is nearly full, every lane evaluates up to this many of its
-    //! queued pairs (kQueueDrainMin..kQueueDrainMax; the largest drains every queue, the
-    //! scheme before the partial drains). The same pairs in the same order at any value.
+    //! queued pairs (kQueueDrainMin..kQueueDrainMax; the largest drains every fluid queue, the
+    //! scheme before the partial drains, and 24 of the solid pass's 32). The same pairs in the
+    //! same order at any value.
     std::uint32_t queue_drain{kQueueDrainDefault};
     //! Cells of the device grid per kernel support on each axis (1 to 3): cells of support /
     //! cell_reach, so a neighbour loop visits the (2 cell_reach + 1)^dim cells around a
@@ -320,6 +322,9 @@ public:
     std::size_t deviceBytes() const;
     NeighborStats neighborStats();
     const StepperOptions& options() const;
+    //! The force pass runs the LeanPairs body: lean_pairs asked for it, the packed pass on a
+    //! grid of reach > 1, and leanPairsApply holds for the deck's parameters.
+    bool leanPairs() const;
 
     struct Impl;
 
