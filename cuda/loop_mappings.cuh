@@ -52,8 +52,7 @@ __device__ __forceinline__ void forEachTask(const TaskList& T, F&& f) {
 
 constexpr int kQueue = static_cast<int>(kQueueDrainMax); //!< queued pairs per lane
 constexpr int kScanUnroll = 4; //!< candidates tested between two votes
-static_assert(kQueueDrainMin >= static_cast<std::uint32_t>(kScanUnroll) && kQueueDrainMax == kQueue,
-              "a drain must make room for a group, and the largest drains a whole queue");
+static_assert(kQueueDrainMin >= static_cast<std::uint32_t>(kScanUnroll), "a drain must make room for a group");
 
 //! A lane's queue drain: evaluates the oldest min(limit, queued) queued pairs
 //! (evalOldest(take)), then moves the rest to the front (cheaper than a ring, whose index

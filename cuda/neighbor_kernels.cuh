@@ -392,7 +392,7 @@ void launchForces(const FluidParams& P, const FluidView& V, const CellGridView& 
         // without a viscous material the pass reads no wall velocity (a kernel of its own); on
         // the finer grids the lean pairs where they apply (the SPHERIC benchmark's kernel)
         const bool rows = g.reach > 1;
-        if (rows && out.lean && leanPairsApply(P)) { // the stepper asks only where it holds
+        if (rows && out.lean) { // the stepper (usesLeanPairs) asks only where leanPairsApply holds
             launchPacked<forceTasksPacked<false, true, LeanPairs>>(P, V, g, T, out, Q, s);
         } else if (P.viscous && rows) {
             launchPacked<forceTasksPacked<true, true>>(P, V, g, T, out, Q, s);

@@ -44,6 +44,14 @@ std::string posStr(const Particles& p, std::size_t i, int dim) {
     return o.str();
 }
 
+// A pass's sum over one particle's pairs (sumNeighborsBatched's accumulator) and how many
+// pairs it took (the particle's work for the decomposition).
+template <class Acc>
+struct CountedSum {
+    Acc sum{};
+    std::uint32_t pairs{0};
+};
+
 } // namespace
 
 Simulation::Simulation(const Config& cfg, const Communicator& comm) : cfg_(cfg), comm_(comm) {
@@ -539,21 +547,17 @@ void Simulation::computeWalls(bool eos_done) {
     real* work = workSlots();
     const auto body = [&](std::uint32_t i) {
         if (p_.kind[i] != kBoundary) return;
-        struct Sum {
-            WallAccum w;
-            std::uint32_t pairs{0};
-        };
-        Sum sum;
+        using Sum = CountedSum<WallAccum>;
+        Sum c;
         const FluidParams& P = fp_;
         if (near[g.cellOf(V.x[i], V.y[i], V.z[i])])
-            sum = sumNeighborsBatched(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, P.support2, Sum{},
-                                      [&P, &V](Sum& s, std::uint32_t j, std::uint32_t, const Vec3& xij, real r2) {
-                                          wallPair(P, V, j, xij, r2, s.w);
-                                          ++s.pairs;
-                                      });
-        const WallAccum& acc = sum.w;
-        const std::uint32_t pairs = sum.pairs;
-        if (work) work[i] = static_cast<real>(pairs);
+            c = sumNeighborsBatched(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, P.support2, Sum{},
+                                    [&P, &V](Sum& s, std::uint32_t j, std::uint32_t, const Vec3& xij, real r2) {
+                                        wallPair(P, V, j, xij, r2, s.sum);
+                                        ++s.pairs;
+                                    });
+        const WallAccum& acc = c.sum;
+        if (work) work[i] = static_cast<real>(c.pairs);
         const WallState s = wallFinish(fp_, acc, Vec3{p_.vx[i], p_.vy[i], p_.vz[i]}, Vec3{0, 0, 0}, p_.material[i]);
         p_.p[i] = s.p;
         p_.rho[i] = s.rho;
@@ -650,20 +654,16 @@ void Simulation::computeForces(double dt) {
             return;
         }
         const FluidPoint I = fluidPoint(fp_, V, i);
-        struct Sum {
-            FluidAccum f;
-            std::uint32_t pairs{0};
-        };
+        using Sum = CountedSum<FluidAccum>;
         const FluidParams& P = fp_;
-        const Sum sum = sumNeighborsBatched(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, P.support2, Sum{},
-                                            [&P, &I, pts](Sum& s, std::uint32_t, std::uint32_t k, const Vec3& xij,
-                                                          real r2) {
-                                                fluidPairOf(P, I, pts[k], xij, r2, s.f);
-                                                ++s.pairs;
-                                            });
-        const FluidAccum& acc = sum.f;
-        const std::uint32_t pairs = sum.pairs;
-        if (work) work[i] = static_cast<real>(pairs);
+        const Sum c = sumNeighborsBatched(g, xs, ys, zs, V.x[i], V.y[i], V.z[i], i, P.support2, Sum{},
+                                          [&P, &I, pts](Sum& s, std::uint32_t, std::uint32_t k, const Vec3& xij,
+                                                        real r2) {
+                                              fluidPairOf(P, I, pts[k], xij, r2, s.sum);
+                                              ++s.pairs;
+                                          });
+        const FluidAccum& acc = c.sum;
+        if (work) work[i] = static_cast<real>(c.pairs);
         p_.ax[i] = acc.a.x + fp_.g.x;
         p_.ay[i] = acc.a.y + fp_.g.y;
         p_.az[i] = cfg_.domain.dim == 3 ? acc.a.z + fp_.g.z : 0;
