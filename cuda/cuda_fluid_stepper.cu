@@ -71,9 +71,13 @@ struct DeviceCheck {
 
 // ---------------------------------------------------------------- rebuild kernels
 
+// ids_of (null: none): a check of the slots as they are, whose offenders' ids the first three
+// threads read before the sort moves the slots (a launch of its own saved).
 __global__ void keysKernel(const CellGridView g, std::uint32_t n, const real* x, const real* y, const real* z,
-                           const std::int64_t* id, int idbits, std::uint64_t* keys, std::uint32_t* vals) {
+                           const std::int64_t* id, int idbits, std::uint64_t* keys, std::uint32_t* vals,
+                           DeviceCheck* ids_of) {
     const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (ids_of && k < 3 && ids_of->bad[k] < n) ids_of->id[k] = id[ids_of->bad[k]];
     if (k >= n) return;
     keys[k] = (static_cast<std::uint64_t>(g.cellOf(x[k], y[k], z[k])) << idbits) | static_cast<std::uint64_t>(id[k]);
     vals[k] = k;
@@ -204,75 +208,6 @@ __global__ void eosKernel(const __grid_constant__ FluidParams P, std::uint32_t n
     if (i < n && kind[i] == kFluid) p[i] = P.eos[material[i]].pressure(rho[i]);
 }
 
-struct IntegratorView {
-    real *x, *y, *z, *vx, *vy, *vz;
-    const real *ax, *ay, *az, *drho;
-    real *rho, *p;
-    const std::int32_t *kind, *material;
-    real *vhx, *vhy, *vhz, *rhoh;
-};
-
-// Simulation::step, first loop (kick, drift, prediction), with the CPU's types and rounding:
-// hdt = real(0.5 dt); x += dt * vh in double (dt is double), stored as real. Fluids and solids
-// move; fixed solids keep x and v but integrate their density; walls keep everything.
-__global__ void kickDriftKernel(std::uint32_t n, const double* dt_dev, double dt_val, bool continuity,
-                                const IntegratorView I) {
-    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
-    if (i >= n) return;
-    const double dt = dt_dev ? *dt_dev : dt_val;
-    const real hdt = static_cast<real>(0.5 * dt);
-    const std::int32_t k = I.kind[i];
-    if (!movesKind(k)) {
-        I.vhx[i] = I.vx[i];
-        I.vhy[i] = I.vy[i];
-        I.vhz[i] = I.vz[i];
-        I.rhoh[i] = I.rho[i];
-        if (k == kFixedSolid) {
-            const real rhoh = addRn(I.rho[i], mulRn(hdt, I.drho[i]));
-            I.rhoh[i] = rhoh;
-            I.rho[i] = addRn(rhoh, mulRn(hdt, I.drho[i]));
-        }
-        return;
-    }
-    // solids always integrate their density (continuity), whatever sph.density says
-    const bool cont_i = continuity || k == kSolid;
-    const real ax = I.ax[i], ay = I.ay[i], az = I.az[i];
-    const real vhx = addRn(I.vx[i], mulRn(hdt, ax));
-    const real vhy = addRn(I.vy[i], mulRn(hdt, ay));
-    const real vhz = addRn(I.vz[i], mulRn(hdt, az));
-    const real rhoh = cont_i ? addRn(I.rho[i], mulRn(hdt, I.drho[i])) : I.rho[i];
-    I.vhx[i] = vhx;
-    I.vhy[i] = vhy;
-    I.vhz[i] = vhz;
-    I.rhoh[i] = rhoh;
-    I.x[i] = static_cast<real>(__dadd_rn(static_cast<double>(I.x[i]), __dmul_rn(dt, static_cast<double>(vhx))));
-    I.y[i] = static_cast<real>(__dadd_rn(static_cast<double>(I.y[i]), __dmul_rn(dt, static_cast<double>(vhy))));
-    I.z[i] = static_cast<real>(__dadd_rn(static_cast<double>(I.z[i]), __dmul_rn(dt, static_cast<double>(vhz))));
-    I.vx[i] = addRn(vhx, mulRn(hdt, ax));
-    I.vy[i] = addRn(vhy, mulRn(hdt, ay));
-    I.vz[i] = addRn(vhz, mulRn(hdt, az));
-    if (cont_i) I.rho[i] = addRn(rhoh, mulRn(hdt, I.drho[i]));
-}
-
-// Simulation::step, last loop (final kick, pressure; the solids' pressure is then replaced by
-// the solid correct stage).
-__global__ void finalKickKernel(const __grid_constant__ FluidParams P, std::uint32_t n, const double* dt_dev,
-                                double dt_val, bool continuity, const IntegratorView I) {
-    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
-    if (i >= n) return;
-    const std::int32_t k = I.kind[i];
-    if (!hasOwnDensity(k)) return;
-    const double dt = dt_dev ? *dt_dev : dt_val;
-    const real hdt = static_cast<real>(0.5 * dt);
-    if (k != kFixedSolid) {
-        I.vx[i] = addRn(I.vhx[i], mulRn(hdt, I.ax[i]));
-        I.vy[i] = addRn(I.vhy[i], mulRn(hdt, I.ay[i]));
-        I.vz[i] = addRn(I.vhz[i], mulRn(hdt, I.az[i]));
-    }
-    if (continuity || k != kFluid) I.rho[i] = addRn(I.rhoh[i], mulRn(hdt, I.drho[i]));
-    I.p[i] = P.eos[I.material[i]].pressure(I.rho[i]);
-}
-
 // ---------------------------------------------------------------- checks and reductions
 
 struct CheckView {
@@ -287,6 +222,8 @@ struct CheckView {
     std::uint32_t n_owned;     //!< host slots >= n_owned are ghosts
     const real* s[6];            //!< deviatoric stress (solid decks; null otherwise)
     bool cracks[kMaxMaterials];  //!< tension cracking on: the solid's density check is one-sided
+    //! Slot i is checked: an owned slot, not a ghost.
+    __device__ __forceinline__ bool owned(std::uint32_t i) const { return !home || home[i] < n_owned; }
 };
 
 __global__ void checkResetKernel(DeviceCheck* c, int count) {
@@ -302,48 +239,64 @@ __global__ void checkResetKernel(DeviceCheck* c, int count) {
 
 __device__ __forceinline__ bool finiteReal(real v) { return isfinite(v); }
 
-// Simulation::check (first offending slot of each kind) and the maxima of computeTimeStep.
-__global__ void checkKernel(const __grid_constant__ FluidParams P, std::uint32_t n, const CheckView C,
-                            DeviceCheck* out) {
-    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
-    unsigned int bad_nan = 0xffffffffu, bad_dom = 0xffffffffu, bad_rho = 0xffffffffu;
-    double v2 = 0, a2 = 0;
-    if (i < n && (!C.home || C.home[i] < C.n_owned)) {
-        // & rather than &&: every load is issued at once instead of one after each test (the
-        // same value; the kernel is a stream over the fields)
-        const bool finite = finiteReal(C.x[i]) & finiteReal(C.y[i]) & finiteReal(C.z[i]) & finiteReal(C.vx[i]) &
-                            finiteReal(C.vy[i]) & finiteReal(C.vz[i]) & finiteReal(C.rho[i]) & finiteReal(C.ax[i]) &
-                            finiteReal(C.ay[i]) & finiteReal(C.az[i]) & finiteReal(C.p[i]) &
-                            (!C.s[0] || (finiteReal(C.s[0][i]) & finiteReal(C.s[1][i]) & finiteReal(C.s[2][i]) &
-                                         finiteReal(C.s[3][i]) & finiteReal(C.s[4][i]) & finiteReal(C.s[5][i])));
-        const std::int32_t k = C.kind[i];
-        if (!finite) {
-            bad_nan = i;
-        } else {
-            for (int d = 0; d < C.dim; ++d) {
-                if (C.periodic[d]) continue;
-                const real xd = d == 0 ? C.x[i] : (d == 1 ? C.y[i] : C.z[i]);
-                if (xd < C.lower[d] || xd > C.upper[d]) bad_dom = i;
-            }
-            if (k == kFluid) {
-                const real rho0 = P.eos[C.material[i]].rho0;
-                if (std::abs(C.rho[i] / rho0 - 1) > C.max_density_deviation) bad_rho = i;
-            } else if (hasOwnDensity(k)) {
-                // solids with tension cracking: only compression is checked (Simulation::check)
-                const int m = C.material[i];
-                const real dev = C.rho[i] / P.eos[m].rho0 - 1;
-                if ((C.cracks[m] ? dev : std::abs(dev)) > C.max_density_deviation) bad_rho = i;
-            }
+//! What the check reads of one slot (the kernels that fuse it pass the values they computed).
+struct CheckPoint {
+    real x, y, z, vx, vy, vz, rho, ax, ay, az, p;
+    std::int32_t kind;
+};
+
+//! A thread's part of a check: the lowest failing slot of each kind, the maxima of |v|^2, |a|^2.
+struct CheckAccum {
+    unsigned int bad_nan{0xffffffffu}, bad_dom{0xffffffffu}, bad_rho{0xffffffffu};
+    double v2{0}, a2{0};
+};
+
+__device__ __forceinline__ CheckPoint loadCheckPoint(const CheckView& C, std::uint32_t i) {
+    return CheckPoint{C.x[i],  C.y[i],  C.z[i],  C.vx[i], C.vy[i],  C.vz[i],
+                      C.rho[i], C.ax[i], C.ay[i], C.az[i], C.p[i], C.kind[i]};
+}
+
+// Simulation::check of owned slot i with state q (stress_finite: the solid stress, if any, is
+// finite), and the maxima of computeTimeStep.
+__device__ __forceinline__ void checkPoint(const FluidParams& P, const CheckView& C, std::uint32_t i,
+                                           const CheckPoint& q, bool stress_finite, CheckAccum& acc) {
+    // & rather than &&: with loads behind them every load is issued at once instead of one
+    // after each test (the same value; the kernel is a stream over the fields)
+    const bool finite = finiteReal(q.x) & finiteReal(q.y) & finiteReal(q.z) & finiteReal(q.vx) & finiteReal(q.vy) &
+                        finiteReal(q.vz) & finiteReal(q.rho) & finiteReal(q.ax) & finiteReal(q.ay) &
+                        finiteReal(q.az) & finiteReal(q.p) & stress_finite;
+    const std::int32_t k = q.kind;
+    if (!finite) {
+        acc.bad_nan = i;
+    } else {
+        for (int d = 0; d < C.dim; ++d) {
+            if (C.periodic[d]) continue;
+            const real xd = d == 0 ? q.x : (d == 1 ? q.y : q.z);
+            if (xd < C.lower[d] || xd > C.upper[d]) acc.bad_dom = i;
         }
-        if (movesKind(k)) {
-            const double vx = C.vx[i], vy = C.vy[i], vz = C.vz[i];
-            const double ax = C.ax[i], ay = C.ay[i], az = C.az[i];
-            v2 = __dadd_rn(__dadd_rn(__dmul_rn(vx, vx), __dmul_rn(vy, vy)), __dmul_rn(vz, vz));
-            a2 = __dadd_rn(__dadd_rn(__dmul_rn(ax, ax), __dmul_rn(ay, ay)), __dmul_rn(az, az));
+        if (k == kFluid) {
+            const real rho0 = P.eos[C.material[i]].rho0;
+            if (std::abs(q.rho / rho0 - 1) > C.max_density_deviation) acc.bad_rho = i;
+        } else if (hasOwnDensity(k)) {
+            // solids with tension cracking: only compression is checked (Simulation::check)
+            const int m = C.material[i];
+            const real dev = q.rho / P.eos[m].rho0 - 1;
+            if ((C.cracks[m] ? dev : std::abs(dev)) > C.max_density_deviation) acc.bad_rho = i;
         }
     }
-    unsigned long long v2b = static_cast<unsigned long long>(__double_as_longlong(v2));
-    unsigned long long a2b = static_cast<unsigned long long>(__double_as_longlong(a2));
+    if (movesKind(k)) {
+        const double vx = q.vx, vy = q.vy, vz = q.vz;
+        const double ax = q.ax, ay = q.ay, az = q.az;
+        acc.v2 = __dadd_rn(__dadd_rn(__dmul_rn(vx, vx), __dmul_rn(vy, vy)), __dmul_rn(vz, vz));
+        acc.a2 = __dadd_rn(__dadd_rn(__dmul_rn(ax, ax), __dmul_rn(ay, ay)), __dmul_rn(az, az));
+    }
+}
+
+// The block's part of a check into `out` (every thread of the block calls it).
+__device__ __forceinline__ void checkReduce(CheckAccum acc, DeviceCheck* out) {
+    unsigned int bad_nan = acc.bad_nan, bad_dom = acc.bad_dom, bad_rho = acc.bad_rho;
+    unsigned long long v2b = static_cast<unsigned long long>(__double_as_longlong(acc.v2));
+    unsigned long long a2b = static_cast<unsigned long long>(__double_as_longlong(acc.a2));
     for (int off = 16; off > 0; off >>= 1) {
         bad_nan = min(bad_nan, __shfl_down_sync(0xffffffffu, bad_nan, off));
         bad_dom = min(bad_dom, __shfl_down_sync(0xffffffffu, bad_dom, off));
@@ -382,8 +335,156 @@ __global__ void checkKernel(const __grid_constant__ FluidParams P, std::uint32_t
     }
 }
 
-__global__ void checkFinishKernel(DeviceCheck* c, int count, std::uint32_t n, const std::int64_t* id) {
-    const int k = threadIdx.x;
+// Simulation::check (first offending slot of each kind) and the maxima of computeTimeStep.
+__global__ void checkKernel(const __grid_constant__ FluidParams P, std::uint32_t n, const CheckView C,
+                            DeviceCheck* out) {
+    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    CheckAccum acc;
+    if (i < n && C.owned(i)) {
+        const bool stress_finite =
+            !C.s[0] || (finiteReal(C.s[0][i]) & finiteReal(C.s[1][i]) & finiteReal(C.s[2][i]) &
+                        finiteReal(C.s[3][i]) & finiteReal(C.s[4][i]) & finiteReal(C.s[5][i]));
+        checkPoint(P, C, i, loadCheckPoint(C, i), stress_finite, acc);
+    }
+    checkReduce(acc, out);
+}
+
+struct IntegratorView {
+    real *x, *y, *z, *vx, *vy, *vz;
+    const real *ax, *ay, *az, *drho;
+    real *rho, *p;
+    const std::int32_t *kind, *material;
+    real *vhx, *vhy, *vhz, *rhoh;
+};
+
+// Simulation::step, first loop (kick, drift, prediction), slot i, with the CPU's types and
+// rounding: hdt = real(0.5 dt); x += dt * vh in double (dt is double), stored as real. Fluids
+// and solids move; fixed solids keep x and v but integrate their density; walls keep
+// everything. Returns the slot's state after it, as the check reads it.
+__device__ __forceinline__ CheckPoint kickDriftSlot(std::uint32_t i, double dt, bool continuity,
+                                                    const IntegratorView& I) {
+    const real hdt = static_cast<real>(0.5 * dt);
+    const std::int32_t k = I.kind[i];
+    const real ax = I.ax[i], ay = I.ay[i], az = I.az[i];
+    if (!movesKind(k)) {
+        const real vx = I.vx[i], vy = I.vy[i], vz = I.vz[i];
+        real rho = I.rho[i];
+        I.vhx[i] = vx;
+        I.vhy[i] = vy;
+        I.vhz[i] = vz;
+        I.rhoh[i] = rho;
+        if (k == kFixedSolid) {
+            const real rhoh = addRn(rho, mulRn(hdt, I.drho[i]));
+            I.rhoh[i] = rhoh;
+            rho = addRn(rhoh, mulRn(hdt, I.drho[i]));
+            I.rho[i] = rho;
+        }
+        return CheckPoint{I.x[i], I.y[i], I.z[i], vx, vy, vz, rho, ax, ay, az, I.p[i], k};
+    }
+    // solids always integrate their density (continuity), whatever sph.density says
+    const bool cont_i = continuity || k == kSolid;
+    const real vhx = addRn(I.vx[i], mulRn(hdt, ax));
+    const real vhy = addRn(I.vy[i], mulRn(hdt, ay));
+    const real vhz = addRn(I.vz[i], mulRn(hdt, az));
+    const real rhoh = cont_i ? addRn(I.rho[i], mulRn(hdt, I.drho[i])) : I.rho[i];
+    I.vhx[i] = vhx;
+    I.vhy[i] = vhy;
+    I.vhz[i] = vhz;
+    I.rhoh[i] = rhoh;
+    CheckPoint q;
+    q.x = static_cast<real>(__dadd_rn(static_cast<double>(I.x[i]), __dmul_rn(dt, static_cast<double>(vhx))));
+    q.y = static_cast<real>(__dadd_rn(static_cast<double>(I.y[i]), __dmul_rn(dt, static_cast<double>(vhy))));
+    q.z = static_cast<real>(__dadd_rn(static_cast<double>(I.z[i]), __dmul_rn(dt, static_cast<double>(vhz))));
+    q.vx = addRn(vhx, mulRn(hdt, ax));
+    q.vy = addRn(vhy, mulRn(hdt, ay));
+    q.vz = addRn(vhz, mulRn(hdt, az));
+    q.rho = cont_i ? addRn(rhoh, mulRn(hdt, I.drho[i])) : I.rho[i];
+    I.x[i] = q.x;
+    I.y[i] = q.y;
+    I.z[i] = q.z;
+    I.vx[i] = q.vx;
+    I.vy[i] = q.vy;
+    I.vz[i] = q.vz;
+    if (cont_i) I.rho[i] = q.rho;
+    q.ax = ax;
+    q.ay = ay;
+    q.az = az;
+    q.p = I.p[i];
+    q.kind = k;
+    return q;
+}
+
+// kickDriftSlot over the slots; with `check`, the check of the state it leaves (checkKernel's
+// result, fused: fluid decks, whose check reads no stress), into *check.
+__global__ void kickDriftKernel(std::uint32_t n, const double* dt_dev, double dt_val, bool continuity,
+                                const IntegratorView I, const __grid_constant__ FluidParams P, const CheckView C,
+                                DeviceCheck* check) {
+    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    CheckAccum acc;
+    if (i < n) {
+        const CheckPoint q = kickDriftSlot(i, dt_dev ? *dt_dev : dt_val, continuity, I);
+        if (check && C.owned(i)) checkPoint(P, C, i, q, true, acc);
+    }
+    if (check) checkReduce(acc, check);
+}
+
+// Simulation::step, last loop (final kick, pressure; the solids' pressure is then replaced by
+// the solid correct stage), slot i. Returns the slot's state after it, as the check reads it.
+__device__ __forceinline__ CheckPoint finalKickSlot(const FluidParams& P, std::uint32_t i, double dt,
+                                                    bool continuity, const IntegratorView& I) {
+    const std::int32_t k = I.kind[i];
+    const real ax = I.ax[i], ay = I.ay[i], az = I.az[i];
+    if (!hasOwnDensity(k))
+        return CheckPoint{I.x[i], I.y[i], I.z[i], I.vx[i], I.vy[i], I.vz[i], I.rho[i], ax, ay, az, I.p[i], k};
+    const real hdt = static_cast<real>(0.5 * dt);
+    CheckPoint q;
+    if (k != kFixedSolid) {
+        q.vx = addRn(I.vhx[i], mulRn(hdt, ax));
+        q.vy = addRn(I.vhy[i], mulRn(hdt, ay));
+        q.vz = addRn(I.vhz[i], mulRn(hdt, az));
+        I.vx[i] = q.vx;
+        I.vy[i] = q.vy;
+        I.vz[i] = q.vz;
+    } else {
+        q.vx = I.vx[i];
+        q.vy = I.vy[i];
+        q.vz = I.vz[i];
+    }
+    if (continuity || k != kFluid) {
+        q.rho = addRn(I.rhoh[i], mulRn(hdt, I.drho[i]));
+        I.rho[i] = q.rho;
+    } else {
+        q.rho = I.rho[i];
+    }
+    q.p = P.eos[I.material[i]].pressure(q.rho);
+    I.p[i] = q.p;
+    q.x = I.x[i];
+    q.y = I.y[i];
+    q.z = I.z[i];
+    q.ax = ax;
+    q.ay = ay;
+    q.az = az;
+    q.kind = k;
+    return q;
+}
+
+// finalKickSlot over the slots; with `check`, as kickDriftKernel.
+__global__ void finalKickKernel(const __grid_constant__ FluidParams P, std::uint32_t n, const double* dt_dev,
+                                double dt_val, bool continuity, const IntegratorView I, const CheckView C,
+                                DeviceCheck* check) {
+    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
+    CheckAccum acc;
+    if (i < n) {
+        const CheckPoint q = finalKickSlot(P, i, dt_dev ? *dt_dev : dt_val, continuity, I);
+        if (check && C.owned(i)) checkPoint(P, C, i, q, true, acc);
+    }
+    if (check) checkReduce(acc, check);
+}
+
+// The ids of the offending slots of checks [first, count), read before the slots move (a
+// rebuild reorders them: the step's check after the drift has its ids read by the keys kernel).
+__global__ void checkFinishKernel(DeviceCheck* c, int first, int count, std::uint32_t n, const std::int64_t* id) {
+    const int k = first + static_cast<int>(threadIdx.x);
     if (k >= count) return;
     for (int q = 0; q < 3; ++q)
         if (c[k].bad[q] < n) c[k].id[q] = id[c[k].bad[q]];
@@ -559,7 +660,8 @@ struct CudaFluidStepper::Impl {
     WallSplit split{};
 
     std::uint32_t* cell_start{nullptr}; // ncell + 1
-    std::uint8_t* wet{nullptr};         // ncell: the cell holds a particle that is not a wall
+    std::uint8_t* wet{nullptr};         // 4 ncell: the cells holding a particle that is not a wall,
+                                        // the near-wet cells, the wet rows, scratch
     std::uint32_t* task_count{nullptr}; // ncell + 1
     std::uint32_t* task_offset{nullptr}; // ncell + 1 (last = number of tasks)
     // strips (grid of reach > 1), instead of task_count / task_offset and the split's per-cell
@@ -678,7 +780,7 @@ struct CudaFluidStepper::Impl {
         d_check = alloc<DeviceCheck>(2);
         d_dt = alloc<double>(1);
         d_stats = alloc<unsigned long long>(3);
-        wet = alloc<std::uint8_t>(2 * std::size_t(ncell)); // wet cells, then near-wet cells
+        wet = alloc<std::uint8_t>(4 * std::size_t(ncell)); // wet, near-wet cells, wet rows, scratch
         grid.cell_start = cell_start;
         grid.cell_end = cell_start + 1;
         // what freeParticleStorage keeps: these grid-sized and fixed-size buffers (their count
@@ -1003,7 +1105,8 @@ struct CudaFluidStepper::Impl {
         }
     };
 
-    void rebuild(bool in_step) {
+    // ids_of: a check whose offenders' ids the keys kernel reads (keysKernel)
+    void rebuild(bool in_step, DeviceCheck* ids_of = nullptr) {
         if (n == 0) {
             AMALGAM_CUDA_CHECK(cudaMemsetAsync(cell_start, 0, (std::size_t(ncell) + 1) * sizeof(std::uint32_t), stream));
             if (strips()) {
@@ -1026,7 +1129,7 @@ struct CudaFluidStepper::Impl {
             keysKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(grid, n32(), rf[fX], rf[fY], rf[fZ],
                                                                   static_cast<const std::int64_t*>(id), idbits,
                                                                   static_cast<std::uint64_t*>(keys[0]),
-                                                                  static_cast<std::uint32_t*>(vals[0]));
+                                                                  static_cast<std::uint32_t*>(vals[0]), ids_of);
             AMALGAM_CUDA_LAUNCHED("keys");
         }
         {
@@ -1161,9 +1264,13 @@ struct CudaFluidStepper::Impl {
             AMALGAM_CUDA_LAUNCHED("eos");
         }
         Scope t(*this, kWalls);
-        WallOut out{rf[fP], rf[fRHO], rf[fM], rf[fWVX], rf[fWVY], rf[fWVZ], wall_volume, wet + ncell};
+        std::uint8_t* const near = wet + ncell;
+        std::uint8_t* const rows = near + ncell;
+        WallOut out{rf[fP],      rf[fRHO],    rf[fM],      rf[fWVX],
+                    rf[fWVY],    rf[fWVZ],    wall_volume, near,
+                    grid.reach > 1 ? rows : nullptr};
         out.queue_drain = opt.queued_walls ? opt.queue_drain : 0u;
-        nk.wetCells(grid, static_cast<const std::int32_t*>(kind), ncell, wet, wet + ncell, stream);
+        nk.wetCells(grid, static_cast<const std::int32_t*>(kind), ncell, wet, near, rows, rows + ncell, stream);
         wet_fresh = true;
         nk.walls(fp, view(), grid, n32(), out, opt.loop, launched(wallTaskList()), stream);
     }
@@ -1226,18 +1333,30 @@ struct CudaFluidStepper::Impl {
         nk.forces(fp, view(), grid, n32(), out, opt.loop, launched(otherTaskList()), packed, stream);
     }
 
-    void kickDrift(const double* dt_dev, double dt) {
+    // check: the check of the state it leaves (fusedCheck), or null
+    void kickDrift(const double* dt_dev, double dt, DeviceCheck* check = nullptr) {
         if (n == 0) return;
         Scope t(*this, kKick);
-        kickDriftKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), dt_dev, dt, continuity, integrator());
+        kickDriftKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), dt_dev, dt, continuity, integrator(), fp,
+                                                                   checkView(), check);
         AMALGAM_CUDA_LAUNCHED("kick-drift");
     }
 
-    void finalKick(const double* dt_dev, double dt) {
+    void finalKick(const double* dt_dev, double dt, DeviceCheck* check = nullptr) {
         if (n == 0) return;
         Scope t(*this, kFinal);
-        finalKickKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(fp, n32(), dt_dev, dt, continuity, integrator());
+        finalKickKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(fp, n32(), dt_dev, dt, continuity, integrator(),
+                                                                   checkView(), check);
         AMALGAM_CUDA_LAUNCHED("final kick");
+    }
+
+    // A fluid deck's step checks its state in the kick kernels (the same result as checkInto
+    // after them, without reading the fields again); a solid deck's check reads the stress,
+    // and its second one follows the solid correction: checkInto.
+    DeviceCheck* fusedCheck(int slot) const { return solids ? nullptr : d_check + slot; }
+    // A step's check `slot` where it was not fused into the kick kernel before it.
+    void completeCheck(int slot) {
+        if (!fusedCheck(slot)) checkInto(slot);
     }
 
     void checkReset(int count) {
@@ -1250,8 +1369,9 @@ struct CudaFluidStepper::Impl {
         checkKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(fp, n32(), checkView(), d_check + slot);
         AMALGAM_CUDA_LAUNCHED("check");
     }
-    void checkFinish(int count) {
-        checkFinishKernel<<<1, 32, 0, stream>>>(d_check, count, n32(), static_cast<const std::int64_t*>(id));
+    // the ids of checks [first, count) (those the keys kernel did not read), and the copy
+    void checkFinish(int first, int count) {
+        checkFinishKernel<<<1, 32, 0, stream>>>(d_check, first, count, n32(), static_cast<const std::int64_t*>(id));
         AMALGAM_CUDA_LAUNCHED("check finish");
         Scope t(*this, kCopies);
         AMALGAM_CUDA_CHECK(
@@ -1262,18 +1382,18 @@ struct CudaFluidStepper::Impl {
     void enqueueStep() {
         AMALGAM_CUDA_CHECK(cudaMemcpyAsync(d_dt, h_dt, sizeof(double), cudaMemcpyHostToDevice, stream));
         checkReset(2);
-        kickDrift(d_dt, 0);
-        checkInto(0);
-        rebuild(true);
+        kickDrift(d_dt, 0, fusedCheck(0));
+        completeCheck(0);
+        rebuild(true, d_check); // the ids of the check after the drift
         if (!continuity) density();
         // solids: s_half, predicted s* (return-mapped), p*, R* before the walls read p
         if (solids) solidPredict(d_dt, 0, true);
         walls();
         forces(d_dt, 0);
-        finalKick(d_dt, 0);
+        finalKick(d_dt, 0, fusedCheck(1));
         if (solids) solidCorrect(d_dt, 0);
-        checkInto(1);
-        checkFinish(2);
+        completeCheck(1);
+        checkFinish(1, 2);
     }
 
     HaloFields haloFields(unsigned groups) {
@@ -1351,15 +1471,15 @@ struct CudaFluidStepper::Impl {
     void stepWithGhosts() {
         AMALGAM_CUDA_CHECK(cudaMemcpyAsync(d_dt, h_dt, sizeof(double), cudaMemcpyHostToDevice, stream));
         checkReset(2);
-        kickDrift(d_dt, 0);
-        checkInto(0);
+        kickDrift(d_dt, 0, fusedCheck(0));
+        completeCheck(0);
         refreshGhosts(kGroupPosition | kGroupVelocity | kGroupDensity);
-        rebuild(true);
+        rebuild(true, d_check); // the ids of the check after the drift
         neighbourStages(d_dt, true);
-        finalKick(d_dt, 0);
+        finalKick(d_dt, 0, fusedCheck(1));
         if (solids) solidCorrect(d_dt, 0);
-        checkInto(1);
-        checkFinish(2);
+        completeCheck(1);
+        checkFinish(1, 2);
     }
 
     // The stages between the rebuild and the final kick, with the ghost refreshes of the CPU
@@ -1439,7 +1559,7 @@ struct CudaFluidStepper::Impl {
     DeviceCheck checkNow() {
         checkReset(1);
         checkInto(0);
-        checkFinish(1);
+        checkFinish(0, 1);
         sync();
         return h_check[0];
     }

@@ -91,9 +91,17 @@ __device__ __forceinline__ void wallBodyWith(const FluidParams& P, const FluidVi
     out.wvz[i] = s.v_noslip.z;
 }
 
+// The loop skips the rows of the block whose cells hold walls only (WallOut::row_wet), where
+// wallPair adds nothing: the same sums, without the candidates of the rows behind a wall.
 __device__ __forceinline__ void wallBody(const FluidParams& P, const FluidView& V, const CellGridView& g,
                                          std::uint32_t i, const WallOut& out) {
-    wallBodyWith(P, V, g, i, out, [&](auto&& f) { forEachNeighbor(g, V.x, V.y, V.z, i, P.support2, f); });
+    const real xi = V.x[i], yi = V.y[i], zi = V.z[i];
+    int cx, cy, cz;
+    g.cellCoords(xi, yi, zi, cx, cy, cz);
+    const auto wet_row = [&](int ky, int kz) { return !out.row_wet || out.row_wet[g.cellIndex(cx, ky, kz)] != 0; };
+    wallBodyWith(P, V, g, i, out, [&](auto&& f) {
+        forEachNeighborStrided(g, V.x, V.y, V.z, xi, yi, zi, i, P.support2, 0u, 1u, f, wet_row);
+    });
 }
 
 __device__ __forceinline__ void forceStore(const FluidParams& P, std::uint32_t i, const FluidAccum& acc,
@@ -301,6 +309,13 @@ __global__ void nearWetKernel(const CellGridView g, const std::uint8_t* wet, std
     if (c < ncell) near[c] = cellBlockFlagged(g, wet, c);
 }
 
+// One axis of the near-wet flags (cellBlockAxisFlagged): three passes give cellBlockFlagged.
+__global__ void blockAxisKernel(const CellGridView g, const std::uint8_t* in, std::uint32_t ncell, int axis,
+                                std::uint8_t* out) {
+    const std::uint32_t c = blockIdx.x * blockDim.x + threadIdx.x;
+    if (c < ncell) out[c] = cellBlockAxisFlagged(g, in, c, axis);
+}
+
 __global__ void packFluidKernel(const __grid_constant__ FluidParams P, const FluidView V, std::uint32_t n,
                                 const PackedFluid Q) {
     const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
@@ -314,11 +329,27 @@ __global__ void packFluidKernel(const __grid_constant__ FluidParams P, const Flu
 // ---------------------------------------------------------------- launchers
 
 void launchWetCells(const CellGridView& g, const std::int32_t* kind, std::uint32_t ncell, std::uint8_t* wet,
-                    std::uint8_t* near, cudaStream_t s) {
+                    std::uint8_t* near, std::uint8_t* row, std::uint8_t* scratch, cudaStream_t s) {
     if (ncell == 0) return;
-    wetCellsKernel<<<gridFor(ncell, 256), 256, 0, s>>>(g, kind, ncell, wet);
+    const unsigned int blocks = gridFor(ncell, 256);
+    wetCellsKernel<<<blocks, 256, 0, s>>>(g, kind, ncell, wet);
     AMALGAM_CUDA_LAUNCHED("wet cells");
-    nearWetKernel<<<gridFor(ncell, 256), 256, 0, s>>>(g, wet, ncell, near);
+    // near = the block OR of wet, axis by axis: x (wet -> row, kept: the rows' flags), then y
+    // (row -> near in 2D; row -> scratch and z, scratch -> near, in 3D). On cells of the
+    // support (reach 1: 27 cells a block) one pass over the blocks, and no rows' flags (the
+    // wall loop skips no row there: WallOut::row_wet null).
+    if (g.reach == 1) {
+        nearWetKernel<<<blocks, 256, 0, s>>>(g, wet, ncell, near);
+        AMALGAM_CUDA_LAUNCHED("near-wet cells");
+        return;
+    }
+    blockAxisKernel<<<blocks, 256, 0, s>>>(g, wet, ncell, 0, row);
+    if (g.dim == 3) {
+        blockAxisKernel<<<blocks, 256, 0, s>>>(g, row, ncell, 1, scratch);
+        blockAxisKernel<<<blocks, 256, 0, s>>>(g, scratch, ncell, 2, near);
+    } else {
+        blockAxisKernel<<<blocks, 256, 0, s>>>(g, row, ncell, 1, near);
+    }
     AMALGAM_CUDA_LAUNCHED("near-wet cells");
 }
 

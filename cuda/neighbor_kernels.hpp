@@ -43,6 +43,11 @@ struct WallOut {
     //! cell is not flagged sums nothing (wallPair skips walls): its loop is skipped, as on the
     //! CPU, and its state is wallFinish of the empty sum.
     const std::uint8_t* near_wet;
+    //! One flag per cell: a cell of its block's row along x is wet (the first axis of the
+    //! near-wet flags). The wall loop skips row (ky, kz) of a wall in cell (cx, cy, cz) where
+    //! row_wet[(cx, ky, kz)] is 0: its candidates are all walls. Null (grids of reach 1): no
+    //! row is skipped.
+    const std::uint8_t* row_wet;
     //! The cell-task modes: 0, the loop under the cut-off test; else the queued loop with this
     //! drain (StepperOptions::queued_walls).
     std::uint32_t queue_drain{0};
@@ -86,9 +91,11 @@ struct NeighborKernels {
                    const ForceOut& out, LoopMode mode, const TaskList& tasks, const PackedFluid& packed,
                    cudaStream_t s);
     //! Sets wet[c] for every cell c of the view (1: a particle other than a wall is in it), then
-    //! near[c] (1: a cell of c's block is wet; cellBlockFlagged).
+    //! near[c] (1: a cell of c's block is wet; cellBlockFlagged), on a grid of reach > 1 one axis
+    //! at a time: row[c] the x axis's (WallOut::row_wet), then y (and z through `scratch`).
+    //! Each array ncell bytes (row and scratch untouched at reach 1).
     void (*wetCells)(const CellGridView& g, const std::int32_t* kind, std::uint32_t ncell, std::uint8_t* wet,
-                     std::uint8_t* near, cudaStream_t s);
+                     std::uint8_t* near, std::uint8_t* row, std::uint8_t* scratch, cudaStream_t s);
     //! Fills `packed` from the particle fields (slots [0, n)), before a packed force pass.
     void (*pack)(const FluidParams& P, const FluidView& V, std::uint32_t n, const PackedFluid& packed, cudaStream_t s);
     const char* name;

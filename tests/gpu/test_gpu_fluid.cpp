@@ -429,6 +429,38 @@ TEST_CASE("GPU run-time checks name the first offending particle", "[fluid][gpu]
     CHECK(r.id == p.id[s_rho]);
 }
 
+TEST_CASE("A fluid step's checks, fused into its kick kernels, give the check kernel's results", "[fluid][gpu]") {
+    // a fluid deck's step checks the state in the kick-drift and final-kick kernels; the check
+    // of the state a step leaves (check(), maxima(): the separate kernel) must give the same
+    // maxima, bit for bit, and a spoiled particle must be named after the drift, as the
+    // separate check names it
+    for (const Config& cfg : {deck2d(), deck3d()}) {
+        auto sim = makeSim(cfg);
+        Particles p = sim->particles();
+        perturbFluid(p, cfg.sph.dx, real(0.2), real(0.2), 7);
+        auto g = startedStepper(cfg, sim->fluidParams(), p);
+        for (int s = 0; s < 3; ++s) {
+            const gpu::StepReport r = g->step(sim->state().dt);
+            REQUIRE(r.ok());
+            const gpu::StepMaxima m = g->maxima();
+            INFO(cfg.domain.dim << "d, step " << s + 1);
+            REQUIRE(m.vmax2 > 0);
+            CHECK(r.maxima.vmax2 == m.vmax2);
+            CHECK(r.maxima.amax2 == m.amax2);
+        }
+        const std::vector<std::size_t> fluid = slotsOfKind(p, kFluid);
+        REQUIRE(fluid.size() > 100);
+        const std::size_t bad = fluid[fluid.size() / 2];
+        p.vy[bad] = std::numeric_limits<real>::quiet_NaN();
+        g->upload(p);
+        const gpu::StepReport r = g->step(sim->state().dt);
+        CHECK(r.after_drift.failure == gpu::CheckFailure::NonFinite);
+        CHECK(r.after_drift.id == p.id[bad]);
+        CHECK(r.after_drift.slot == bad);
+        CHECK_FALSE(r.after_step.ok());
+    }
+}
+
 // Short run of every mode, for compute-sanitizer (tests/gpu.cmake runs it under memcheck).
 TEST_CASE("Short GPU run of every mode", "[fluid][gpu][memcheck]") {
     for (const Config& cfg : {deck2d(), deck2d({"sph.density=summation", "materials.water.viscosity=0.05"})}) {

@@ -326,9 +326,9 @@ TEST_CASE("the last good state copies the owned slots of every allocated field, 
 TEST_CASE("the per-cell block flag is the per-point neighbour-cell test of every point of the cell", "[core][neighbor]") {
     // the wall pass tests a wall's block of cells through its cell's flag (cellBlockFlagged)
     // instead of its own (anyNeighborCellFlagged): the same answer for every point, edges and
-    // corners of the grid included; on grids of reach 1 and 2 (the device's finer grid)
+    // corners of the grid included; on grids of reach 1, 2 and 3 (the device's finer grids)
     for (int dim : {2, 3})
-    for (int reach : {1, 2}) {
+    for (int reach : {1, 2, 3}) {
         const Vec3 lo{-0.3, 0.1, -0.2}, hi{0.7, 0.9, 0.4};
         const real support = dim == 2 ? 0.041 : 0.083;
         Particles p = randomParticles(dim == 2 ? 3000 : 6000, dim, lo, hi, 5u + dim);
@@ -340,7 +340,7 @@ TEST_CASE("the per-cell block flag is the per-point neighbour-cell test of every
         // sparse flags, so blocks with and without one both occur
         std::vector<std::uint8_t> flag(ncell, 0), block(ncell, 0);
         std::mt19937 rng(3u + dim);
-        for (std::size_t c = 0; c < ncell; ++c) flag[c] = rng() % (reach == 1 ? 23 : 160) == 0 ? 1 : 0;
+        for (std::size_t c = 0; c < ncell; ++c) flag[c] = rng() % (reach == 1 ? 23 : reach == 2 ? 160 : 500) == 0 ? 1 : 0;
         long set = 0;
         for (std::size_t c = 0; c < ncell; ++c) {
             block[c] = cellBlockFlagged(g, flag.data(), static_cast<std::uint32_t>(c));
@@ -350,6 +350,14 @@ TEST_CASE("the per-cell block flag is the per-point neighbour-cell test of every
                     << " with a flagged cell in their block");
         REQUIRE(set > 0);
         REQUIRE(set < static_cast<long>(ncell));
+        // the device's axis passes (cellBlockAxisFlagged along x, y, then z) give every cell's flag
+        std::vector<std::uint8_t> pass = flag, next(ncell);
+        for (int axis = 0; axis < dim; ++axis) {
+            for (std::size_t c = 0; c < ncell; ++c)
+                next[c] = cellBlockAxisFlagged(g, pass.data(), static_cast<std::uint32_t>(c), axis);
+            pass.swap(next);
+        }
+        CHECK(pass == block);
         long mismatches = 0;
         // the particles, and points outside the grid (clamped to its edge cells)
         for (std::size_t i = 0; i < p.n_owned; ++i) {

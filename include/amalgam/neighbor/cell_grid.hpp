@@ -118,6 +118,26 @@ AMALGAM_HD_INLINE bool cellBlockFlagged(const CellGridView& g, const std::uint8_
     return anyCellFlagged(g, flag, neighborCellsOf(g, cx, cy, cz));
 }
 
+//! One axis of cellBlockFlagged: 1 where `flag` is non-zero at a cell of cell c's block along
+//! `axis` (0 x, 1 y, 2 z; c's other coordinates fixed). The block is a box, so cellBlockFlagged
+//! of every cell is this along x of the flags, then along y of that (then along z in 3D):
+//! 3 (2 reach + 1) reads a cell instead of (2 reach + 1)^3 (the device's near-wet flags).
+AMALGAM_HD_INLINE std::uint8_t cellBlockAxisFlagged(const CellGridView& g, const std::uint8_t* flag, std::uint32_t c,
+                                                   int axis) {
+    const int cx = static_cast<int>(c % static_cast<std::uint32_t>(g.nx));
+    const int cy = static_cast<int>((c / static_cast<std::uint32_t>(g.nx)) % static_cast<std::uint32_t>(g.ny));
+    const int cz = static_cast<int>(c / (static_cast<std::uint32_t>(g.nx) * static_cast<std::uint32_t>(g.ny)));
+    const CellBlock b = neighborCellsOf(g, cx, cy, cz);
+    std::uint32_t any = 0;
+    if (axis == 0)
+        for (int k = b.x0; k <= b.x1; ++k) any |= flag[g.cellIndex(k, cy, cz)];
+    else if (axis == 1)
+        for (int k = b.y0; k <= b.y1; ++k) any |= flag[g.cellIndex(cx, k, cz)];
+    else
+        for (int k = b.z0; k <= b.z1; ++k) any |= flag[g.cellIndex(cx, cy, k)];
+    return any != 0 ? 1 : 0;
+}
+
 //! The cells of a row of a CellBlock that can hold a neighbour of one point: a row (ky, kz)
 //! whose y-z distance from the point is at least the support holds none, and in the others
 //! only the cells that meet [x_i - w, x_i + w] can, w the half chord of the support sphere at
@@ -175,17 +195,25 @@ AMALGAM_HD_INLINE bool trimmedRow(const CellGridView& g, const CellBlock& b, con
     return true;
 }
 
-template <class F>
+//! Every row of the block (the neighbour loops' default row filter).
+struct EveryRow {
+    AMALGAM_HD_INLINE constexpr bool operator()(int, int) const { return true; }
+};
+
+//! `row_ok(ky, kz)` false skips row (ky, kz) of the block: for a caller whose pair body does
+//! nothing for any candidate of such a row (the wall pass: rows of walls only), the same sums.
+template <class F, class RowOk = EveryRow>
 AMALGAM_HD_INLINE void forEachNeighborStrided(const CellGridView& g, const real* x, const real* y, const real* z,
                                               real xi, real yi, real zi, std::uint32_t self, real support2,
-                                              std::uint32_t part, std::uint32_t parts, F&& f) {
+                                              std::uint32_t part, std::uint32_t parts, F&& f,
+                                              const RowOk& row_ok = RowOk{}) {
     const CellBlock b = neighborCells(g, xi, yi, zi);
     const RowTrim trim(g, xi, yi, zi, support2);
     const std::uint32_t* slot = g.slot;
     for (int kz = b.z0; kz <= b.z1; ++kz)
         for (int ky = b.y0; ky <= b.y1; ++ky) {
             std::uint32_t begin, end;
-            if (!trimmedRow(g, b, trim, ky, kz, begin, end)) continue;
+            if (!row_ok(ky, kz) || !trimmedRow(g, b, trim, ky, kz, begin, end)) continue;
             for (std::uint32_t k = begin + part; k < end; k += parts) {
                 const Vec3 xij{xi - x[k], yi - y[k], zi - z[k]};
                 const real r2 = norm2(xij);
