@@ -71,35 +71,82 @@ struct DeviceCheck {
 
 // ---------------------------------------------------------------- rebuild kernels
 
-// ids_of (null: none): a check of the slots as they are, whose offenders' ids the first three
-// threads read before the sort moves the slots (a launch of its own saved).
+// The sort keys: each slot's cell (the sort orders by cell; cellIdOrderKernel then orders
+// each cell's slots by global id). ids_of (null: none): a check of the slots as they are,
+// whose offenders' ids the first three threads read before the sort moves the slots (a launch
+// of its own saved).
 __global__ void keysKernel(const CellGridView g, std::uint32_t n, const real* x, const real* y, const real* z,
-                           const std::int64_t* id, int idbits, std::uint64_t* keys, std::uint32_t* vals,
-                           DeviceCheck* ids_of) {
+                           const std::int64_t* id, std::uint32_t* keys, std::uint32_t* vals, DeviceCheck* ids_of) {
     const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
     if (ids_of && k < 3 && ids_of->bad[k] < n) ids_of->id[k] = id[ids_of->bad[k]];
     if (k >= n) return;
-    keys[k] = (static_cast<std::uint64_t>(g.cellOf(x[k], y[k], z[k])) << idbits) | static_cast<std::uint64_t>(id[k]);
+    keys[k] = g.cellOf(x[k], y[k], z[k]);
     vals[k] = k;
 }
 
 // start[c] = number of sorted slots in cells < c, for c in (cell(k-1), cell(k)], k >= 1.
-__global__ void cellStartInteriorKernel(std::uint32_t n, int idbits, const std::uint64_t* keys, std::uint32_t* start) {
+__global__ void cellStartInteriorKernel(std::uint32_t n, const std::uint32_t* keys, std::uint32_t* start) {
     const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
     if (k == 0 || k >= n) return;
-    const std::uint64_t c = keys[k] >> idbits;
-    const std::uint64_t pc = keys[k - 1] >> idbits;
-    for (std::uint64_t cc = pc + 1; cc <= c; ++cc) start[cc] = k;
+    const std::uint32_t c = keys[k], pc = keys[k - 1];
+    for (std::uint32_t cc = pc + 1; cc <= c; ++cc) start[cc] = k;
 }
 
 // Cells before the first particle's start at 0; those after the last particle's at n.
-__global__ void cellStartEndsKernel(std::uint32_t n, std::uint32_t ncell, int idbits, const std::uint64_t* keys,
+__global__ void cellStartEndsKernel(std::uint32_t n, std::uint32_t ncell, const std::uint32_t* keys,
                                     std::uint32_t* start) {
     const std::uint32_t c = blockIdx.x * blockDim.x + threadIdx.x;
     if (c > ncell) return;
-    const std::uint64_t first = keys[0] >> idbits, last = keys[n - 1] >> idbits;
+    const std::uint32_t first = keys[0], last = keys[n - 1];
     if (c <= first) start[c] = 0;
     else if (c > last) start[c] = n;
+}
+
+// The sorted slots of cell c, perm[start[c], start[c + 1]), put in the order of their
+// particles' global ids: after the sort by cell, the (cell, id) order of a sort of 64-bit
+// (cell, id) keys (ids are unique, so exactly that order), in 3 radix passes of 32-bit keys
+// instead of 6 of 64-bit ones. Insertion sort for the few particles of a cell; heap sort above
+// kInsertionMax (a clamped edge cell of a run gone wrong may hold very many).
+constexpr std::uint32_t kInsertionMax = 32;
+__device__ __forceinline__ void siftDown(std::uint32_t* a, const std::int64_t* id, std::uint32_t root,
+                                         std::uint32_t count) {
+    const std::uint32_t v = a[root];
+    const std::int64_t key = id[v];
+    for (;;) {
+        std::uint32_t child = 2 * root + 1;
+        if (child >= count) break;
+        if (child + 1 < count && id[a[child + 1]] > id[a[child]]) ++child;
+        if (id[a[child]] <= key) break;
+        a[root] = a[child];
+        root = child;
+    }
+    a[root] = v;
+}
+__global__ void cellIdOrderKernel(std::uint32_t ncell, const std::uint32_t* start, const std::int64_t* id,
+                                  std::uint32_t* perm) {
+    const std::uint32_t c = blockIdx.x * blockDim.x + threadIdx.x;
+    if (c >= ncell) return;
+    const std::uint32_t b = start[c], e = start[c + 1];
+    if (e - b < 2) return;
+    std::uint32_t* a = perm + b;
+    const std::uint32_t count = e - b;
+    if (count <= kInsertionMax) {
+        for (std::uint32_t k = 1; k < count; ++k) {
+            const std::uint32_t v = a[k];
+            const std::int64_t key = id[v];
+            std::uint32_t j = k;
+            for (; j > 0 && id[a[j - 1]] > key; --j) a[j] = a[j - 1];
+            a[j] = v;
+        }
+        return;
+    }
+    for (std::uint32_t r = count / 2; r-- > 0;) siftDown(a, id, r, count);
+    for (std::uint32_t end = count - 1; end > 0; --end) {
+        const std::uint32_t t = a[0];
+        a[0] = a[end];
+        a[end] = t;
+        siftDown(a, id, 0, end);
+    }
 }
 
 //! Up to kGatherChunk fields gathered by one launch (small scenes: CudaFluidStepper::Impl::FieldReorder).
@@ -138,6 +185,17 @@ __global__ void gatherKernel(std::uint32_t n, const std::uint32_t* __restrict__ 
                              T* __restrict__ dst) {
     const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
     if (k < n) dst[k] = src[perm[k]];
+}
+
+// gatherKernel of two fields of one type, the permutation read once for both
+template <class T>
+__global__ void gatherPairKernel(std::uint32_t n, const std::uint32_t* __restrict__ perm, const T* __restrict__ a,
+                                 T* __restrict__ da, const T* __restrict__ b, T* __restrict__ db) {
+    const std::uint32_t k = blockIdx.x * blockDim.x + threadIdx.x;
+    if (k >= n) return;
+    const std::uint32_t j = perm[k];
+    da[k] = a[j];
+    db[k] = b[j];
 }
 
 __global__ void taskCountKernel(std::uint32_t ncell, const std::uint32_t* start, std::uint32_t* count) {
@@ -640,7 +698,7 @@ struct CudaFluidStepper::Impl {
     real* sh[6]{};          // s_half
     real* lam{nullptr};     // plastic multiplier of the last force pass
     void* yh{nullptr};      // int32: the half-step return mapping was active
-    void* keys[2]{};         // uint64; the alternate one doubles as the int64 gather buffer
+    void* keys[2]{};         // 8 bytes a slot: the uint32 cell keys; the alternate one doubles as the int64 gather buffer
     void* vals[2]{};         // uint32; the alternate one doubles as the int32 gather buffer
     int key_sel{0}, val_sel{0};
     void* cub_temp{nullptr};
@@ -678,7 +736,7 @@ struct CudaFluidStepper::Impl {
     // grid
     CellGridView grid{};
     std::uint32_t ncell{0};
-    int idbits{1}, cellbits{1};
+    int cellbits{1}; // bits of a cell index: the sort's key width
     bool grid_valid{false};
     bool wet_fresh{false}; // `wet` holds the wall stage's flags of the current grid
 
@@ -874,9 +932,9 @@ struct CudaFluidStepper::Impl {
         tasks = alloc<uint2>(task_cap);
         // CUB temporary storage: the larger of the sort's and the scan's
         std::size_t sort_bytes = 0, scan_bytes = 0;
-        cub::DoubleBuffer<std::uint64_t> dk(static_cast<std::uint64_t*>(keys[0]), static_cast<std::uint64_t*>(keys[1]));
+        cub::DoubleBuffer<std::uint32_t> dk(static_cast<std::uint32_t*>(keys[0]), static_cast<std::uint32_t*>(keys[1]));
         cub::DoubleBuffer<std::uint32_t> dv(static_cast<std::uint32_t*>(vals[0]), static_cast<std::uint32_t*>(vals[1]));
-        AMALGAM_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, sort_bytes, dk, dv, static_cast<int>(cap), 0, 64,
+        AMALGAM_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(nullptr, sort_bytes, dk, dv, static_cast<int>(cap), 0, 32,
                                                            stream));
         if (!strips())
             AMALGAM_CUDA_CHECK(cub::DeviceScan::ExclusiveSum(nullptr, scan_bytes, task_count, task_offset,
@@ -1055,6 +1113,19 @@ struct CudaFluidStepper::Impl {
             std::swap(field, scratch);
         }
     }
+    // reorderField of two fields in one launch
+    template <class T>
+    void reorderPair(T*& a, T*& sa, T*& b, T*& sb, const std::uint32_t* perm) {
+        gatherPairKernel<T><<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), perm, a, sa, b, sb);
+        AMALGAM_CUDA_LAUNCHED("gather pair");
+        if (opt.use_graph) {
+            AMALGAM_CUDA_CHECK(cudaMemcpyAsync(a, sa, n * sizeof(T), cudaMemcpyDeviceToDevice, stream));
+            AMALGAM_CUDA_CHECK(cudaMemcpyAsync(b, sb, n * sizeof(T), cudaMemcpyDeviceToDevice, stream));
+        } else {
+            std::swap(a, sa);
+            std::swap(b, sb);
+        }
+    }
     template <class T>
     void reorderVoid(void*& field, void*& scratch, const std::uint32_t* perm) {
         T* f = static_cast<T*>(field);
@@ -1067,13 +1138,15 @@ struct CudaFluidStepper::Impl {
     //! Gathers fields into the sorted order. Small scenes (a chunk scratch exists) take
     //! kGatherChunk fields per launch, then copy them back with one more launch: two
     //! launches per chunk instead of one or two per field, for the launch-bound rebuild.
-    //! Larger ones gather each field by itself into its scratch (reorderField).
+    //! Larger ones gather each field into its scratch, the real fields two per launch (the
+    //! second into the integer scratch of real's width), the others one (reorderField).
     struct FieldReorder {
         Impl& s;
         const std::uint32_t* perm;
         void*& tmp64; // scratch of the 8-byte integer fields (per-field path)
         void*& tmp32; // scratch of the 4-byte integer fields (per-field path)
         GatherChunk chunk{};
+        real** pending{nullptr}; // per-field path: a real field waiting for a second one
         void add(void* field, bool wide) {
             const std::size_t slice = s.cap * sizeof(std::uint64_t);
             chunk.field[chunk.count] = field;
@@ -1082,8 +1155,17 @@ struct CudaFluidStepper::Impl {
             if (++chunk.count == kGatherChunk) flush();
         }
         void real_(real*& f) {
-            if (s.gather_tmp) add(f, sizeof(real) == 8);
-            else s.reorderField(f, s.tmp_real, perm);
+            if (s.gather_tmp) {
+                add(f, sizeof(real) == 8);
+            } else if (!pending) {
+                pending = &f;
+            } else {
+                void*& wide = sizeof(real) == 8 ? tmp64 : tmp32;
+                real* second = static_cast<real*>(wide);
+                s.reorderPair(*pending, s.tmp_real, f, second, perm);
+                wide = second;
+                pending = nullptr;
+            }
         }
         template <class T>
         void int_(void*& f) {
@@ -1096,6 +1178,10 @@ struct CudaFluidStepper::Impl {
             else s.reorderField(f, scratch, perm);
         }
         void flush() {
+            if (pending) {
+                s.reorderField(*pending, s.tmp_real, perm);
+                pending = nullptr;
+            }
             if (chunk.count == 0) return;
             gatherChunkKernel<<<gridFor(s.n, kBlock), kBlock, 0, s.stream>>>(s.n32(), perm, chunk);
             AMALGAM_CUDA_LAUNCHED("gather chunk");
@@ -1123,36 +1209,42 @@ struct CudaFluidStepper::Impl {
             wet_fresh = false;
             return;
         }
-        const int end_bit = idbits + cellbits;
         {
             Scope t(*this, kKeys);
             keysKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(grid, n32(), rf[fX], rf[fY], rf[fZ],
-                                                                  static_cast<const std::int64_t*>(id), idbits,
-                                                                  static_cast<std::uint64_t*>(keys[0]),
+                                                                  static_cast<const std::int64_t*>(id),
+                                                                  static_cast<std::uint32_t*>(keys[0]),
                                                                   static_cast<std::uint32_t*>(vals[0]), ids_of);
             AMALGAM_CUDA_LAUNCHED("keys");
         }
         {
             Scope t(*this, kSort);
-            cub::DoubleBuffer<std::uint64_t> dk(static_cast<std::uint64_t*>(keys[0]),
-                                                static_cast<std::uint64_t*>(keys[1]));
+            // by cell only (cellbits bits); cellIdOrderKernel below orders each cell by id
+            cub::DoubleBuffer<std::uint32_t> dk(static_cast<std::uint32_t*>(keys[0]),
+                                                static_cast<std::uint32_t*>(keys[1]));
             cub::DoubleBuffer<std::uint32_t> dv(static_cast<std::uint32_t*>(vals[0]),
                                                 static_cast<std::uint32_t*>(vals[1]));
             std::size_t bytes = cub_bytes;
             AMALGAM_CUDA_CHECK(cub::DeviceRadixSort::SortPairs(cub_temp, bytes, dk, dv, static_cast<int>(n), 0,
-                                                               end_bit, stream));
+                                                               cellbits, stream));
             key_sel = dk.selector;
             val_sel = dv.selector;
         }
-        const auto* sorted_keys = static_cast<const std::uint64_t*>(keys[key_sel]);
-        const auto* perm = static_cast<const std::uint32_t*>(vals[val_sel]);
+        const auto* sorted_keys = static_cast<const std::uint32_t*>(keys[key_sel]);
+        auto* perm = static_cast<std::uint32_t*>(vals[val_sel]);
         {
             Scope t(*this, kRanges);
-            cellStartInteriorKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), idbits, sorted_keys, cell_start);
+            cellStartInteriorKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), sorted_keys, cell_start);
             AMALGAM_CUDA_LAUNCHED("cell start");
-            cellStartEndsKernel<<<gridFor(std::size_t(ncell) + 1, kBlock), kBlock, 0, stream>>>(
-                n32(), ncell, idbits, sorted_keys, cell_start);
+            cellStartEndsKernel<<<gridFor(std::size_t(ncell) + 1, kBlock), kBlock, 0, stream>>>(n32(), ncell,
+                                                                                               sorted_keys, cell_start);
             AMALGAM_CUDA_LAUNCHED("cell ends");
+        }
+        {
+            Scope t(*this, kSort);
+            cellIdOrderKernel<<<gridFor(ncell, kBlock), kBlock, 0, stream>>>(
+                ncell, cell_start, static_cast<const std::int64_t*>(id), perm);
+            AMALGAM_CUDA_LAUNCHED("cell id order");
         }
         {
             Scope t(*this, kReorder);
@@ -1688,14 +1780,8 @@ void CudaFluidStepper::uploadSlots(const Particles& p) {
     if (n > s.cap || s.cap == 0) s.allocate(std::max<std::size_t>(n, 1));
     s.n = n;
     s.n_owned = n;
-    std::int64_t max_id = 0;
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = 0; i < n; ++i)
         if (p.id[i] < 0) throw std::invalid_argument("CudaFluidStepper::upload: negative particle id");
-        max_id = std::max(max_id, p.id[i]);
-    }
-    s.idbits = std::max(1, bitWidth(static_cast<std::uint64_t>(max_id)));
-    if (s.idbits + s.cellbits > 64)
-        throw std::runtime_error("CudaFluidStepper: cell and id bits exceed a 64-bit sort key");
     s.ensureStaging(std::max<std::size_t>(n, 1) * 8);
     int k = 0;
     auto put = [&](void* dst, const void* src, std::size_t bytes) {

@@ -51,7 +51,13 @@ __device__ __forceinline__ void forEachTask(const TaskList& T, F&& f) {
 // ---------------------------------------------------------------- queued neighbour loop
 
 constexpr int kQueue = static_cast<int>(kQueueDrainMax); //!< queued pairs per lane
-constexpr int kScanUnroll = 4; //!< candidates tested between two votes
+//! Candidates tested between two votes (the compile definition AMALGAM_SCAN_UNROLL overrides
+//! it, for studies; kScanPad must cover it).
+#ifdef AMALGAM_SCAN_UNROLL
+constexpr int kScanUnroll = AMALGAM_SCAN_UNROLL;
+#else
+constexpr int kScanUnroll = 4;
+#endif
 static_assert(kQueueDrainMin >= static_cast<std::uint32_t>(kScanUnroll), "a drain must make room for a group");
 
 //! A lane's queue drain: evaluates the oldest min(limit, queued) queued pairs

@@ -234,9 +234,9 @@ gpu:                     # how the CUDA kernels run (amalgam --device cuda; the 
                          # particle of scratch): the same results. Default true. true | false
   dynamic_tasks: true    # decks without solids: warps take cell tasks from a counter instead of
                          # in turn: the same results, faster. Default true. true | false
-  cell_reach: 2          # decks without solids: device cells of support / cell_reach, each lane
+  cell_reach: 3          # decks without solids: device cells of support / cell_reach, each lane
                          # scanning its own trimmed rows (fewer candidates; sums to the GPU
-                         # tolerance of the CPU's). Default 2. 1 | 2 | 3
+                         # tolerance of the CPU's). Default 3. 1 | 2 | 3
 
 checks:                  # safety checks that stop a run going wrong
   max_density_deviation: 0.5   # stop if |rho/rho0 - 1| exceeds this anywhere (solids with tension

@@ -814,13 +814,13 @@ TEST_CASE("deck: the gpu section chooses the CUDA kernels; defaults auto, false,
     CHECK(d.gpu.queued_solid);
     CHECK(d.gpu.chunked_reorder);
     CHECK(d.gpu.dynamic_tasks);
-    CHECK(d.gpu.cell_reach == 2);
+    CHECK(d.gpu.cell_reach == 3);
     CHECK(d.resolved_yaml.find("gpu:\n  loop: auto\n  fast_math: false\n  kind_tasks: true\n  queued_solid: true\n"
-                               "  chunked_reorder: true\n  dynamic_tasks: true\n  cell_reach: 2\n") !=
+                               "  chunked_reorder: true\n  dynamic_tasks: true\n  cell_reach: 3\n") !=
           std::string::npos);
     const Config c = loadDeckFromString(
         kBase + "gpu: {loop: packed, fast_math: true, kind_tasks: false, queued_solid: false, chunked_reorder: false, "
-                 "dynamic_tasks: false, cell_reach: 3}\n",
+                 "dynamic_tasks: false, cell_reach: 2}\n",
         "deck.yaml");
     // every key away from its default, in the deck and after the resolved deck's round trip
     const auto others = [](const GpuConfig& g) {
@@ -830,11 +830,11 @@ TEST_CASE("deck: the gpu section chooses the CUDA kernels; defaults auto, false,
         CHECK_FALSE(g.queued_solid);
         CHECK_FALSE(g.chunked_reorder);
         CHECK_FALSE(g.dynamic_tasks);
-        CHECK(g.cell_reach == 3);
+        CHECK(g.cell_reach == 2);
     };
     others(c.gpu);
     CHECK(c.resolved_yaml.find("gpu:\n  loop: packed\n  fast_math: true\n  kind_tasks: false\n  queued_solid: false\n"
-                               "  chunked_reorder: false\n  dynamic_tasks: false\n  cell_reach: 3\n") !=
+                               "  chunked_reorder: false\n  dynamic_tasks: false\n  cell_reach: 2\n") !=
           std::string::npos);
     const Config r = loadDeckFromString(c.resolved_yaml, "resolved.yaml");
     others(r.gpu);

@@ -176,10 +176,10 @@ struct GpuConfig {
     //! gpu.cell_reach: on a deck without solids, the device grid has cells of support /
     //! cell_reach (1, 2 or 3) and the cell-task passes walk strips of slots, each lane its own
     //! trimmed rows (StepperOptions::cell_reach): fewer candidates per particle, other sums than
-    //! the CPU's cells of the support (to the GPU tolerance). Default 2: 1.20x at 4.93M and
-    //! 1.23x at 1M particles in single (packed), 1.31x at 4.93M in double (queued), SPHERIC,
-    //! H100; 3 loses in the wall pass. Solid decks use 1.
-    int cell_reach{2};
+    //! the CPU's cells of the support (to the GPU tolerance). Default 3: on the SPHERIC
+    //! benchmark (H100, session 20) 1.05x over 2 at 4.93M particles in single (packed; the
+    //! same at 1M), 1.04x in double (queued); 2 was 1.20x over 1. Solid decks use 1.
+    int cell_reach{3};
 };
 
 struct Config {
