@@ -7,7 +7,7 @@
 // force pass (flops against the measured FMA rate).
 //
 //   amalgam_bench_gpu --dx 0.0105,0.0058 [--steps 40] [--warmup 5] [--layers 4]
-//                     [--variants packed-kindtasks-dyn-r2-drain16,queued-kindtasks-dyn-r2,...]
+//                     [--variants packed-kindtasks-dyn-r3-drain16-lean,queued-kindtasks-dyn-r3-drain16,...]
 //                     [--small 1] [--ceilings 1]
 //
 // Variant names: plain | tasks | queued | packed (loop mode), with "-fast" for the fast-math kernels and
@@ -133,13 +133,13 @@ int main(int argc, char** argv) {
     const amalgam::MpiSession mpi(argc, argv);
     std::vector<double> dxs = {0.0105, 0.0058};
     // the app's defaults first (single: packed + kind tasks + dynamic tasks on the grid of reach
-    // 2 with the drain of 16 and the lean pairs; double: the queued pass there, which ignores
-    // lean), the same with fast math, without the lean pairs, on cells of the support (reach
-    // 1), then the StepperOptions reference modes
-    std::vector<std::string> variants = {"packed-kindtasks-dyn-r2-drain16-lean", "queued-kindtasks-dyn-r2-drain16",
-                                         "packed-fast-kindtasks-dyn-r2-drain16-lean",
-                                         "packed-kindtasks-dyn-r2-drain16", "packed-kindtasks-dyn", "packed",
-                                         "queued"};
+    // 3 with the drain of 16 and the lean pairs; double: the queued pass there, which ignores
+    // lean), the same with fast math, without the lean pairs, on the grid of reach 2 and on
+    // cells of the support (reach 1), then the StepperOptions reference modes
+    std::vector<std::string> variants = {"packed-kindtasks-dyn-r3-drain16-lean", "queued-kindtasks-dyn-r3-drain16",
+                                         "packed-fast-kindtasks-dyn-r3-drain16-lean",
+                                         "packed-kindtasks-dyn-r3-drain16", "packed-kindtasks-dyn-r2-drain16-lean",
+                                         "packed-kindtasks-dyn", "packed", "queued"};
     int steps = 40, warmup = 5, layers = 4;
     bool small = true, ceilings = true;
     Args args{argc, argv};
