@@ -41,6 +41,12 @@ struct CellGridView {
     const std::uint32_t* cell_start{nullptr}; //!< first sorted entry of each cell
     const std::uint32_t* cell_end{nullptr};   //!< one past the last
     const std::uint32_t* slot{nullptr};       //!< indexed view: particle slot of sorted entry k
+    //! The order of the rows of cells along x (a row: fixed cy, cz). Null: cy fastest, then cz.
+    //! Else row (cy, cz) is the row_rank[cy + ny cz]-th (a curve over (y, z): the device's
+    //! StepperOptions::curve_rows), and row_yz is the inverse. A row's cells stay contiguous and
+    //! in x order either way, so every row loop is the same.
+    const std::uint32_t* row_rank{nullptr};
+    const std::uint32_t* row_yz{nullptr};
 
     AMALGAM_HD_INLINE int clampi(int v, int lo, int hi) const { return v < lo ? lo : (v > hi ? hi : v); }
     //! floor((q - o) / cell) clamped to [0, n - 1] before it becomes an int, so a coordinate far
@@ -65,7 +71,17 @@ struct CellGridView {
         cz = dim == 3 ? clampi(cz - oz, 0, nz - 1) : 0;
     }
     AMALGAM_HD_INLINE std::uint32_t cellIndex(int cx, int cy, int cz) const {
-        return static_cast<std::uint32_t>(cx + nx * (cy + ny * cz));
+        const std::uint32_t row = static_cast<std::uint32_t>(cy + ny * cz);
+        return static_cast<std::uint32_t>(cx) + static_cast<std::uint32_t>(nx) * (row_rank ? row_rank[row] : row);
+    }
+    //! The cell coordinates of cell index c (cellIndex's inverse).
+    AMALGAM_HD_INLINE void cellCoordsOf(std::uint32_t c, int& cx, int& cy, int& cz) const {
+        const std::uint32_t unx = static_cast<std::uint32_t>(nx), uny = static_cast<std::uint32_t>(ny);
+        cx = static_cast<int>(c % unx);
+        std::uint32_t row = c / unx;
+        if (row_yz) row = row_yz[row];
+        cy = static_cast<int>(row % uny);
+        cz = static_cast<int>(row / uny);
     }
     AMALGAM_HD_INLINE std::uint32_t cellOf(real px, real py, real pz) const {
         int cx, cy, cz;
@@ -112,9 +128,8 @@ AMALGAM_HD_INLINE bool anyNeighborCellFlagged(const CellGridView& g, const std::
 //! anyNeighborCellFlagged for every point of cell c at once (it depends on the point's cell
 //! only): one byte per cell, so a pass over many particles of few cells tests one byte each.
 AMALGAM_HD_INLINE bool cellBlockFlagged(const CellGridView& g, const std::uint8_t* flag, std::uint32_t c) {
-    const int cx = static_cast<int>(c % static_cast<std::uint32_t>(g.nx));
-    const int cy = static_cast<int>((c / static_cast<std::uint32_t>(g.nx)) % static_cast<std::uint32_t>(g.ny));
-    const int cz = static_cast<int>(c / (static_cast<std::uint32_t>(g.nx) * static_cast<std::uint32_t>(g.ny)));
+    int cx, cy, cz;
+    g.cellCoordsOf(c, cx, cy, cz);
     return anyCellFlagged(g, flag, neighborCellsOf(g, cx, cy, cz));
 }
 
@@ -124,9 +139,8 @@ AMALGAM_HD_INLINE bool cellBlockFlagged(const CellGridView& g, const std::uint8_
 //! 3 (2 reach + 1) reads a cell instead of (2 reach + 1)^3 (the device's near-wet flags).
 AMALGAM_HD_INLINE std::uint8_t cellBlockAxisFlagged(const CellGridView& g, const std::uint8_t* flag, std::uint32_t c,
                                                    int axis) {
-    const int cx = static_cast<int>(c % static_cast<std::uint32_t>(g.nx));
-    const int cy = static_cast<int>((c / static_cast<std::uint32_t>(g.nx)) % static_cast<std::uint32_t>(g.ny));
-    const int cz = static_cast<int>(c / (static_cast<std::uint32_t>(g.nx) * static_cast<std::uint32_t>(g.ny)));
+    int cx, cy, cz;
+    g.cellCoordsOf(c, cx, cy, cz);
     const CellBlock b = neighborCellsOf(g, cx, cy, cz);
     std::uint32_t any = 0;
     if (axis == 0)
