@@ -698,8 +698,10 @@ struct CudaFluidStepper::Impl {
     real* sh[6]{};          // s_half
     real* lam{nullptr};     // plastic multiplier of the last force pass
     void* yh{nullptr};      // int32: the half-step return mapping was active
-    void* keys[2]{};         // 8 bytes a slot: the uint32 cell keys; the alternate one doubles as the int64 gather buffer
-    void* vals[2]{};         // uint32; the alternate one doubles as the int32 gather buffer
+    void* keys[2]{};         // 8 bytes a slot: the uint32 cell keys; the alternate one doubles as the gather
+                             // buffer of int64 fields (and, in double, of a paired gather's second real)
+    void* vals[2]{};         // uint32; the alternate one doubles as the gather buffer of int32 fields (and,
+                             // in single, of a paired gather's second real)
     int key_sel{0}, val_sel{0};
     void* cub_temp{nullptr};
     std::size_t cub_bytes{0};
@@ -940,12 +942,16 @@ struct CudaFluidStepper::Impl {
         if (cap > 0) freeParticleStorage();
         cap = count;
         // the buffers that hold (or, swapped in by a reorder, become) positions carry kScanPad
-        // entries past the capacity: the row scans read a group of candidates from one base
+        // entries past the capacity: the row scans of the finer grids read a group of
+        // candidates from one base. That is every buffer of a fluid deck's reorder: the real
+        // fields, their scratch, and the integer fields too, whose scratch (the idle sort
+        // buffers) a paired gather hands to a real field. (A solid deck runs on cells of the
+        // support, whose scans read no slot past a row; its solid fields are not padded.)
         const std::size_t padded = cap + kScanPad;
         for (int f = 0; f < kRealFields; ++f) rf[f] = alloc<real>(padded);
-        id = alloc<std::int64_t>(cap);
-        kind = alloc<std::int32_t>(cap);
-        material = alloc<std::int32_t>(cap);
+        id = alloc<std::int64_t>(padded);
+        kind = alloc<std::int32_t>(padded);
+        material = alloc<std::int32_t>(padded);
         vhx = alloc<real>(padded);
         vhy = alloc<real>(padded);
         vhz = alloc<real>(padded);
@@ -1175,8 +1181,8 @@ struct CudaFluidStepper::Impl {
     struct FieldReorder {
         Impl& s;
         const std::uint32_t* perm;
-        void*& tmp64; // scratch of the 8-byte integer fields (per-field path)
-        void*& tmp32; // scratch of the 4-byte integer fields (per-field path)
+        void*& tmp64; // scratch of the 8-byte fields (per-field path): integers, and in double a pair's second real
+        void*& tmp32; // scratch of the 4-byte fields (per-field path): integers, and in single a pair's second real
         GatherChunk chunk{};
         real** pending{nullptr}; // per-field path: a real field waiting for a second one
         void add(void* field, bool wide) {

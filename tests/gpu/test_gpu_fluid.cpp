@@ -525,6 +525,45 @@ TEST_CASE("Short GPU run of every mode", "[fluid][gpu][memcheck]") {
     }
 }
 
+TEST_CASE("Fluid in the last slots: the row scans stay in their buffers' padding", "[fluid][gpu][memcheck]") {
+    // a row scan reads up to kScanUnroll - 1 slots past a lane's own slot once its row has
+    // ended; with fluid in the grid's last cell those reads pass the last slot, so every buffer
+    // that can hold positions must carry kScanPad entries. The reorder's buffers rotate (each
+    // gather swaps a field with its scratch, and a paired gather hands the integer fields'
+    // scratch to a real field): many steps at capacity == n, both passes, reach 2 and 3, no
+    // graph (its gathers copy back instead of swapping), no chunked gather. Under
+    // compute-sanitizer memcheck a read past an allocation fails the run.
+    const Config cfg = deck2d();
+    Simulation sim(cfg, comm());
+    sim.initialize();
+    Particles p = sim.particles();
+    // the fluid particle nearest the domain's upper corner, moved next to it: the last slot
+    // after the sort (and still inside the domain, so the checks pass)
+    const std::vector<std::size_t> fluid = slotsOfKind(p, kFluid);
+    REQUIRE_FALSE(fluid.empty());
+    std::size_t top = fluid[0];
+    for (std::size_t i : fluid)
+        if (p.y[i] + p.x[i] > p.y[top] + p.x[top]) top = i;
+    p.x[top] = cfg.domain.upper.x - real(0.5) * cfg.sph.dx;
+    p.y[top] = cfg.domain.upper.y - real(0.5) * cfg.sph.dx;
+    p.vx[top] = p.vy[top] = 0;
+    for (LoopMode mode : {LoopMode::CellTasksPacked, LoopMode::CellTasksQueued})
+        for (int reach : {2, 3}) {
+            StepperOptions opt;
+            opt.loop = mode;
+            opt.cell_reach = reach;
+            opt.kind_tasks = opt.dynamic_tasks = true;
+            opt.queue_drain = gpu::kQueueDrainRows;
+            auto g = startedStepper(cfg, sim.fluidParams(), p, opt);
+            stepDevice(*g, cfg, sim.fluidParams(), 24);
+            Particles out;
+            g->download(out);
+            INFO(modeName(mode) << ", reach " << reach);
+            REQUIRE(out.n_owned == p.n_owned);
+            CHECK(out.id.back() == p.id[top]); // the moved particle holds the last slot
+        }
+}
+
 TEST_CASE("A failing GPU run keeps a last good state at most checks.gpu_backup_interval steps old", "[fluid][gpu]") {
     // the time step of the 2D dam break falls below 0.99 of the first one after ~160 steps:
     // a deterministic failure; the CPU says at which step, the GPU fails at the same one

@@ -16,9 +16,10 @@
 //! gather buffer, cell ranges and tasks). A deck with a solid material (configHasSolids) adds
 //! the solid module's fields (s, ds, R, B: six each; eps_p, yielded) and the per-step scratch
 //! of its stages (s_half, lambda, half-step yield flag); a fluid-only deck allocates none of
-//! them. `rebuildNeighbors()` sorts by (cell, global id) with a CUB radix sort and moves every
-//! field, so device slot k is entry k of the CPU's (cell, id) index (CellList::index): every
-//! neighbour sum visits the same neighbours in the same order.
+//! them. `rebuildNeighbors()` sorts by cell with a CUB radix sort, orders each cell's slots by
+//! global id, and moves every field, so device slot k is entry k of the (cell, id) index
+//! (CellList::index) of a grid of the device's reach: every neighbour sum visits the same
+//! neighbours in the same order as the CPU loop over that grid.
 //!
 //! A module adds its GPU stages as the solid did (docs/architecture/cuda.md, "Adding the GPU
 //! stage of a new module"): stage bodies in its AMALGAM_HD header, kernels in
