@@ -823,7 +823,6 @@ struct CudaFluidStepper::Impl {
         if (cl.numCells() >= 0xffffffffull) throw std::runtime_error("CUDA stepper: too many cells for 32-bit ranges");
         ncell = static_cast<std::uint32_t>(cl.numCells());
         cellbits = std::max(1, bitWidth(ncell - 1));
-        if (opt.curve_rows && strips()) curveRows();
         AMALGAM_CUDA_CHECK(cudaStreamCreateWithFlags(&stream, cudaStreamNonBlocking));
         AMALGAM_CUDA_CHECK(cudaEventCreateWithFlags(&stage_ev[0], cudaEventDisableTiming));
         AMALGAM_CUDA_CHECK(cudaEventCreateWithFlags(&stage_ev[1], cudaEventDisableTiming));
@@ -848,37 +847,6 @@ struct CudaFluidStepper::Impl {
         // depends on the options, e.g. the task counter of dynamic_tasks)
         fixed_allocations = allocations.size();
         fixed_bytes = allocated;
-    }
-
-    // StepperOptions::curve_rows: the rows (cy, cz) of the grid in the order of their Z-curve
-    // codes (the bits of cy and cz interleaved), as the tables CellGridView::row_rank / row_yz
-    void curveRows() {
-        const std::uint32_t ny = static_cast<std::uint32_t>(grid.ny), nz = static_cast<std::uint32_t>(grid.nz);
-        auto spread = [](std::uint32_t v) { // bit k of v to bit 2k
-            std::uint64_t x = v;
-            x = (x | (x << 16)) & 0x0000ffff0000ffffull;
-            x = (x | (x << 8)) & 0x00ff00ff00ff00ffull;
-            x = (x | (x << 4)) & 0x0f0f0f0f0f0f0f0full;
-            x = (x | (x << 2)) & 0x3333333333333333ull;
-            x = (x | (x << 1)) & 0x5555555555555555ull;
-            return x;
-        };
-        std::vector<std::pair<std::uint64_t, std::uint32_t>> code(std::size_t(ny) * nz);
-        for (std::uint32_t cz = 0; cz < nz; ++cz)
-            for (std::uint32_t cy = 0; cy < ny; ++cy)
-                code[cy + ny * cz] = {spread(cy) | (spread(cz) << 1), cy + ny * cz};
-        std::sort(code.begin(), code.end());
-        std::vector<std::uint32_t> rank(code.size()), yz(code.size());
-        for (std::size_t k = 0; k < code.size(); ++k) {
-            yz[k] = code[k].second;
-            rank[code[k].second] = static_cast<std::uint32_t>(k);
-        }
-        auto* d = alloc<std::uint32_t>(2 * code.size());
-        AMALGAM_CUDA_CHECK(cudaMemcpy(d, rank.data(), rank.size() * sizeof(std::uint32_t), cudaMemcpyHostToDevice));
-        AMALGAM_CUDA_CHECK(
-            cudaMemcpy(d + code.size(), yz.data(), yz.size() * sizeof(std::uint32_t), cudaMemcpyHostToDevice));
-        grid.row_rank = d;
-        grid.row_yz = d + code.size();
     }
 
     ~Impl() {

@@ -64,8 +64,6 @@ inline Variant parseVariant(const std::string& name) {
             v.opt.cell_reach = name[rr + 2] - '0';
     // "-lean": the packed pass's lean pair policy (StepperOptions::lean_pairs)
     if (name.find("-lean") != std::string::npos) v.opt.lean_pairs = true;
-    // "-zrows": the rows of the finer grids numbered along a Z curve over (y, z)
-    if (name.find("-zrows") != std::string::npos) v.opt.curve_rows = true;
     // "-qwalls": the wall pass over the queued neighbour loop
     if (name.find("-qwalls") != std::string::npos) v.opt.queued_walls = true;
     // "-qsolid": a solid deck's fused force pass over the queued neighbour loop

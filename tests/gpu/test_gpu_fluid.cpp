@@ -287,42 +287,6 @@ TEST_CASE("The lean pairs give the packed force pass's default sums, bitwise", "
     }
 }
 
-TEST_CASE("Rows numbered along a curve give every particle the default's bits", "[fluid][gpu]") {
-    // StepperOptions::curve_rows: the finer grid's rows in Z-curve order over (y, z); a row's
-    // cells stay contiguous and in x order, so each particle meets the same pairs in the same
-    // order. The slots differ, so the particles are compared by id; and the order does differ
-    // (the option is not a no-op)
-    for (const Config& cfg : {deck3d(), deck2d({"sph.density=summation", "materials.water.viscosity=0.05"})})
-        for (int reach : {2, 3}) {
-            auto sim = makeSim(cfg);
-            Particles r[2];
-            for (int k = 0; k < 2; ++k) {
-                StepperOptions opt;
-                opt.loop = LoopMode::CellTasksPacked;
-                opt.cell_reach = reach;
-                opt.kind_tasks = opt.dynamic_tasks = true;
-                opt.queue_drain = gpu::kQueueDrainRows;
-                opt.lean_pairs = true;
-                opt.curve_rows = k == 1;
-                auto g = startedStepper(cfg, sim->fluidParams(), sim->particles(), opt);
-                stepDevice(*g, cfg, sim->fluidParams(), 10);
-                g->download(r[k]);
-            }
-            INFO(cfg.domain.dim << "d, reach " << reach << ": rows in y-z order vs along a Z curve");
-            REQUIRE(r[0].n_owned == r[1].n_owned);
-            if (cfg.domain.dim == 3) CHECK(r[0].id != r[1].id);
-            const std::vector<std::size_t> a = byId(r[0]), b = byId(r[1]);
-            long differ = 0;
-            for (std::size_t k = 0; k < a.size(); ++k) {
-                const std::size_t i = a[k], j = b[k];
-                for (auto f : {&Particles::x, &Particles::y, &Particles::z, &Particles::vx, &Particles::vy, &Particles::vz,
-                               &Particles::rho, &Particles::p, &Particles::ax, &Particles::ay, &Particles::drho})
-                    differ += std::memcmp(&(r[0].*f)[i], &(r[1].*f)[j], sizeof(real)) != 0;
-            }
-            CHECK(differ == 0);
-        }
-}
-
 TEST_CASE("The queued wall pass gives the plain wall pass's sums, bitwise", "[fluid][gpu]") {
     // StepperOptions::queued_walls: each wall's neighbours queued and evaluated with most lanes
     // busy (scanQueued on cells of the support, scanQueuedRows on the finer grid), the same

@@ -221,15 +221,6 @@ struct StepperOptions {
     //! FMAs differently (1.05x faster, but not bitwise; H100, session 19). false here (the
     //! tests' reference); the app turns it on (bench suffix -lean).
     bool lean_pairs{false};
-    //! On a grid of reach > 1, the rows of cells along x are numbered along a Z curve over
-    //! (y, z) instead of y fastest, then z (CellGridView::row_rank): the rows around a particle
-    //! lie closer together in the sorted arrays. A row's cells stay contiguous and in x order,
-    //! so every particle meets the same pairs in the same order: the same sums, bit for bit
-    //! (tested); only the slots differ. false here and in the app (bench suffix -zrows): the
-    //! space-filling-curve order measured slower (SPHERIC 4.93M, single, H100, session 20:
-    //! forces 7.71 against 7.61 ms, walls 0.83 against 0.77, and the cell ranges 2.5 ms
-    //! against 0.18: cellStartInteriorKernel fills a gap of empty cells with one thread).
-    bool curve_rows{false};
     //! Record cudaEvents around every stage (StageTimes). Off in graph mode.
     bool time_stages{false};
     //! Margin of the cell grid beyond the domain [m] (Simulation's: 2 support + skin with

@@ -41,12 +41,6 @@ struct CellGridView {
     const std::uint32_t* cell_start{nullptr}; //!< first sorted entry of each cell
     const std::uint32_t* cell_end{nullptr};   //!< one past the last
     const std::uint32_t* slot{nullptr};       //!< indexed view: particle slot of sorted entry k
-    //! The order of the rows of cells along x (a row: fixed cy, cz). Null: cy fastest, then cz.
-    //! Else row (cy, cz) is the row_rank[cy + ny cz]-th (a curve over (y, z): the device's
-    //! StepperOptions::curve_rows), and row_yz is the inverse. A row's cells stay contiguous and
-    //! in x order either way, so every row loop is the same.
-    const std::uint32_t* row_rank{nullptr};
-    const std::uint32_t* row_yz{nullptr};
 
     AMALGAM_HD_INLINE int clampi(int v, int lo, int hi) const { return v < lo ? lo : (v > hi ? hi : v); }
     //! floor((q - o) / cell) clamped to [0, n - 1] before it becomes an int, so a coordinate far
@@ -71,17 +65,14 @@ struct CellGridView {
         cz = dim == 3 ? clampi(cz - oz, 0, nz - 1) : 0;
     }
     AMALGAM_HD_INLINE std::uint32_t cellIndex(int cx, int cy, int cz) const {
-        const std::uint32_t row = static_cast<std::uint32_t>(cy + ny * cz);
-        return static_cast<std::uint32_t>(cx) + static_cast<std::uint32_t>(nx) * (row_rank ? row_rank[row] : row);
+        return static_cast<std::uint32_t>(cx + nx * (cy + ny * cz));
     }
     //! The cell coordinates of cell index c (cellIndex's inverse).
     AMALGAM_HD_INLINE void cellCoordsOf(std::uint32_t c, int& cx, int& cy, int& cz) const {
         const std::uint32_t unx = static_cast<std::uint32_t>(nx), uny = static_cast<std::uint32_t>(ny);
         cx = static_cast<int>(c % unx);
-        std::uint32_t row = c / unx;
-        if (row_yz) row = row_yz[row];
-        cy = static_cast<int>(row % uny);
-        cz = static_cast<int>(row / uny);
+        cy = static_cast<int>((c / unx) % uny);
+        cz = static_cast<int>(c / (unx * uny));
     }
     AMALGAM_HD_INLINE std::uint32_t cellOf(real px, real py, real pz) const {
         int cx, cy, cz;
