@@ -472,18 +472,28 @@ __device__ __forceinline__ CheckPoint kickDriftSlot(std::uint32_t i, double dt, 
     return q;
 }
 
-// kickDriftSlot over the slots; with `check`, the check of the state it leaves (checkKernel's
-// result, fused: fluid decks, whose check reads no stress), into *check.
-__global__ void kickDriftKernel(std::uint32_t n, const double* dt_dev, double dt_val, bool continuity,
-                                const IntegratorView I, const __grid_constant__ FluidParams P, const CheckView C,
-                                DeviceCheck* check) {
+// slot(i) (kickDriftSlot or finalKickSlot) over the slots [0, n). Checked: the check of the
+// state they leave, fused (checkKernel's result without reading the fields again: fluid
+// decks, whose check reads no stress), into *check. Unchecked, the CheckPoint's loads that
+// only the check uses are dead and compiled away.
+template <bool Checked, class Slot>
+__device__ __forceinline__ void slotsChecked(std::uint32_t n, const FluidParams& P, const CheckView& C,
+                                             DeviceCheck* check, const Slot& slot) {
     const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
     CheckAccum acc;
     if (i < n) {
-        const CheckPoint q = kickDriftSlot(i, dt_dev ? *dt_dev : dt_val, continuity, I);
-        if (check && C.owned(i)) checkPoint(P, C, i, q, true, acc);
+        const CheckPoint q = slot(i);
+        if (Checked && C.owned(i)) checkPoint(P, C, i, q, true, acc);
     }
-    if (check) checkReduce(acc, check);
+    if (Checked) checkReduce(acc, check);
+}
+
+template <bool Checked>
+__global__ void kickDriftKernel(std::uint32_t n, const double* dt_dev, double dt_val, bool continuity,
+                                const IntegratorView I, const __grid_constant__ FluidParams P, const CheckView C,
+                                DeviceCheck* check) {
+    const double dt = dt_dev ? *dt_dev : dt_val;
+    slotsChecked<Checked>(n, P, C, check, [&](std::uint32_t i) { return kickDriftSlot(i, dt, continuity, I); });
 }
 
 // Simulation::step, last loop (final kick, pressure; the solids' pressure is then replaced by
@@ -526,17 +536,12 @@ __device__ __forceinline__ CheckPoint finalKickSlot(const FluidParams& P, std::u
     return q;
 }
 
-// finalKickSlot over the slots; with `check`, as kickDriftKernel.
+template <bool Checked>
 __global__ void finalKickKernel(const __grid_constant__ FluidParams P, std::uint32_t n, const double* dt_dev,
                                 double dt_val, bool continuity, const IntegratorView I, const CheckView C,
                                 DeviceCheck* check) {
-    const std::uint32_t i = blockIdx.x * blockDim.x + threadIdx.x;
-    CheckAccum acc;
-    if (i < n) {
-        const CheckPoint q = finalKickSlot(P, i, dt_dev ? *dt_dev : dt_val, continuity, I);
-        if (check && C.owned(i)) checkPoint(P, C, i, q, true, acc);
-    }
-    if (check) checkReduce(acc, check);
+    const double dt = dt_dev ? *dt_dev : dt_val;
+    slotsChecked<Checked>(n, P, C, check, [&](std::uint32_t i) { return finalKickSlot(P, i, dt, continuity, I); });
 }
 
 // The ids of the offending slots of checks [first, count), read before the slots move (a
@@ -1109,28 +1114,26 @@ struct CudaFluidStepper::Impl {
     }
 
     // ---------------------------------------------------------------- stages (enqueue only)
+    // a field takes the gathered copy in its scratch: the buffers swap, or (a CUDA graph keeps
+    // the pointers it captured) the copy goes back into the field
+    template <class T>
+    void adoptGathered(T*& field, T*& scratch) {
+        if (opt.use_graph) AMALGAM_CUDA_CHECK(cudaMemcpyAsync(field, scratch, n * sizeof(T), cudaMemcpyDeviceToDevice, stream));
+        else std::swap(field, scratch);
+    }
     template <class T>
     void reorderField(T*& field, T*& scratch, const std::uint32_t* perm) {
         gatherKernel<T><<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), perm, field, scratch);
         AMALGAM_CUDA_LAUNCHED("gather");
-        if (opt.use_graph) {
-            AMALGAM_CUDA_CHECK(cudaMemcpyAsync(field, scratch, n * sizeof(T), cudaMemcpyDeviceToDevice, stream));
-        } else {
-            std::swap(field, scratch);
-        }
+        adoptGathered(field, scratch);
     }
     // reorderField of two fields in one launch
     template <class T>
     void reorderPair(T*& a, T*& sa, T*& b, T*& sb, const std::uint32_t* perm) {
         gatherPairKernel<T><<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), perm, a, sa, b, sb);
         AMALGAM_CUDA_LAUNCHED("gather pair");
-        if (opt.use_graph) {
-            AMALGAM_CUDA_CHECK(cudaMemcpyAsync(a, sa, n * sizeof(T), cudaMemcpyDeviceToDevice, stream));
-            AMALGAM_CUDA_CHECK(cudaMemcpyAsync(b, sb, n * sizeof(T), cudaMemcpyDeviceToDevice, stream));
-        } else {
-            std::swap(a, sa);
-            std::swap(b, sb);
-        }
+        adoptGathered(a, sa);
+        adoptGathered(b, sb);
     }
     template <class T>
     void reorderVoid(void*& field, void*& scratch, const std::uint32_t* perm) {
@@ -1435,16 +1438,18 @@ struct CudaFluidStepper::Impl {
     void kickDrift(const double* dt_dev, double dt, DeviceCheck* check = nullptr) {
         if (n == 0) return;
         Scope t(*this, kKick);
-        kickDriftKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), dt_dev, dt, continuity, integrator(), fp,
-                                                                   checkView(), check);
+        auto kernel = check ? kickDriftKernel<true> : kickDriftKernel<false>;
+        kernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(n32(), dt_dev, dt, continuity, integrator(), fp, checkView(),
+                                                          check);
         AMALGAM_CUDA_LAUNCHED("kick-drift");
     }
 
     void finalKick(const double* dt_dev, double dt, DeviceCheck* check = nullptr) {
         if (n == 0) return;
         Scope t(*this, kFinal);
-        finalKickKernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(fp, n32(), dt_dev, dt, continuity, integrator(),
-                                                                   checkView(), check);
+        auto kernel = check ? finalKickKernel<true> : finalKickKernel<false>;
+        kernel<<<gridFor(n, kBlock), kBlock, 0, stream>>>(fp, n32(), dt_dev, dt, continuity, integrator(), checkView(),
+                                                          check);
         AMALGAM_CUDA_LAUNCHED("final kick");
     }
 
